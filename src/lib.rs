@@ -1,0 +1,22 @@
+//! kcac: the compiler and runner behind `kcacc`.
+//!
+//! One pipeline, one module per stage (see `HACKING.md`):
+//! `syntax` (pest → AST with spans) → `check` (names, types, rules) → `analysis`
+//! (similarity, M, G) → `plan` (the serde IR, the only thing the runner reads) →
+//! `run` (simulator + SAC + stage executor) → `report`.
+//! `reward` is the expression IR shared by the plan and the runner; `env` is the narrow
+//! environment interface that the simulator and the reference environments implement.
+//! Nothing here prints or renders diagnostics; the CLI (`src/main.rs`, `src/cli/`) does.
+
+pub mod analysis;
+pub mod check;
+pub mod env;
+pub mod num;
+pub mod plan;
+pub mod report;
+pub mod reward;
+pub mod rl;
+pub mod run;
+pub mod sim;
+pub mod sweep;
+pub mod syntax;

@@ -1,0 +1,58 @@
+//! `kcacc`: the command-line edge. Parses arguments (clap), calls the library, renders
+//! diagnostics (miette) and chooses exit codes: 0 clean, 1 errors found, 2 usage or I/O.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "kcacc", version, about = "Compile and run .kcac cross-task curricula (KCAC)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and check .kcac files; print every diagnostic.
+    Check(cli::check::Args),
+    /// Compile a curriculum into a JSON plan.
+    Plan(cli::plan::PlanArgs),
+    /// Print a curriculum's plan for people: one row per stage with the why of each value.
+    Explain(cli::plan::ExplainArgs),
+    /// Print the tasks' presence vectors and similarity matrix.
+    Similarity(cli::plan::SimilarityArgs),
+    /// Enumerate and rank curricula for a target task (the paper's G).
+    Generate(cli::plan::GenerateArgs),
+    /// Run one episode of a task in the built-in simulator with a fixed policy.
+    Sim(cli::sim::Args),
+    /// Train a curriculum: every stage, every seed.
+    Run(cli::run::Args),
+    /// Plots and tables from run directories.
+    Report(cli::report::Args),
+    /// Expand, run or submit a sweep of curricula.
+    Sweep(cli::sweep::Args),
+}
+
+fn main() -> ExitCode {
+    // candle's thread pool spins on 2-core machines (7-9x slower); one thread per process,
+    // parallelism across seeds instead. Set before any pool is created.
+    for var in ["CANDLE_NUM_THREADS", "RAYON_NUM_THREADS"] {
+        if std::env::var_os(var).is_none() {
+            std::env::set_var(var, "1");
+        }
+    }
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check(a) => cli::check::run(a),
+        Command::Plan(a) => cli::plan::run_plan(a),
+        Command::Explain(a) => cli::plan::run_explain(a),
+        Command::Similarity(a) => cli::plan::run_similarity(a),
+        Command::Generate(a) => cli::plan::run_generate(a),
+        Command::Sim(a) => cli::sim::run(a),
+        Command::Run(a) => cli::run::run(a),
+        Command::Report(a) => cli::report::run(a),
+        Command::Sweep(a) => cli::sweep::run(a),
+    }
+}

@@ -1,0 +1,48 @@
+//! Soft Actor-Critic on candle, its replay buffer, checkpoints, and reference environments.
+//!
+//! Knows nothing of plans or physics: `run` converts a stage's resolved plan parameters
+//! into a [`SacConfig`] and drives a learner through the [`crate::env::Env`] interface.
+
+/// Entropy coefficient: fixed, or learned from a start value toward a target entropy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EntCoefConfig {
+    Fixed(f64),
+    Auto { init: f64 },
+}
+
+/// Every SAC hyper-parameter a stage can set (the paper's Table 2 plus SB3's defaults).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SacConfig {
+    /// One learning rate for actor, critics and α (as SB3).
+    pub learning_rate: f64,
+    pub tau: f64,
+    pub gamma: f64,
+    pub ent_coef: EntCoefConfig,
+    /// `None` = −dim(action).
+    pub target_entropy: Option<f64>,
+    pub batch_size: usize,
+    pub buffer_size: usize,
+    pub learning_starts: usize,
+    pub train_freq: usize,
+    pub gradient_steps: usize,
+    pub hidden: Vec<usize>,
+}
+
+impl Default for SacConfig {
+    /// Stable-Baselines3's SAC defaults.
+    fn default() -> Self {
+        SacConfig {
+            learning_rate: 3e-4,
+            tau: 0.005,
+            gamma: 0.99,
+            ent_coef: EntCoefConfig::Auto { init: 1.0 },
+            target_entropy: None,
+            batch_size: 256,
+            buffer_size: 1_000_000,
+            learning_starts: 100,
+            train_freq: 1,
+            gradient_steps: 1,
+            hidden: vec![256, 256],
+        }
+    }
+}
