@@ -2,16 +2,34 @@
 //!
 //! Knows nothing of plans or physics: `run` converts a stage's resolved plan parameters
 //! into a [`SacConfig`] and drives a learner through the [`crate::env::Env`] interface.
+//! See `docs/learner.md` for what the learner does, what crosses a stage boundary, the
+//! checkpoint format and the measured figures.
+
+mod buffer;
+mod checkpoint;
+mod error;
+pub mod kernels;
+mod nets;
+pub mod pendulum;
+mod sac;
+
+pub use buffer::ReplayBuffer;
+pub use checkpoint::{CHECKPOINT_META, CHECKPOINT_TENSORS};
+pub use error::RlError;
+pub use kernels::Kernels;
+pub use sac::{ActMode, Sac, SacStats, Transfer, UpdateInfo};
+
+use serde::{Deserialize, Serialize};
 
 /// Entropy coefficient: fixed, or learned from a start value toward a target entropy.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum EntCoefConfig {
     Fixed(f64),
     Auto { init: f64 },
 }
 
 /// Every SAC hyper-parameter a stage can set (the paper's Table 2 plus SB3's defaults).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SacConfig {
     /// One learning rate for actor, critics and α (as SB3).
     pub learning_rate: f64,
@@ -46,3 +64,6 @@ impl Default for SacConfig {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,233 @@
+//! The hand-written backward passes against candle's autograd on the same update.
+
+use candle_core::{DType, Device, Tensor, Var};
+
+use super::kernels::{self, Kernels};
+use super::sac::Sac;
+use super::{EntCoefConfig, SacConfig};
+
+/// A block MLP evaluated with plain candle ops on `Var`s (autograd-capable).
+fn mlp(
+    params: &[Tensor],
+    inputs: &[&Tensor],
+    block: usize,
+    n_inputs: usize,
+    layers: usize,
+) -> candle_core::Result<Tensor> {
+    let mut h: Option<Tensor> = None;
+    let mut idx = 0;
+    for l in 0..layers {
+        let mut z: Option<Tensor> = None;
+        let xs: Vec<Tensor> = if l == 0 {
+            inputs.iter().map(|x| (*x).clone()).collect()
+        } else {
+            vec![h.clone().unwrap()]
+        };
+        let n_w = if l == 0 { n_inputs } else { 1 };
+        for (j, x) in xs.iter().enumerate().take(n_w) {
+            let w = params[idx + j].get(block)?;
+            let p = x.matmul(&w.t()?)?;
+            z = Some(match z {
+                None => p,
+                Some(acc) => (acc + p)?,
+            });
+        }
+        let b = params[idx + n_w].get(block)?;
+        idx += n_w + 1;
+        let y = z.unwrap().broadcast_add(&b)?;
+        h = Some(if l + 1 < layers { y.relu()? } else { y });
+    }
+    Ok(h.unwrap())
+}
+
+fn vars(flat: &[f32], sac_specs: &[super::nets::ParamSpec]) -> Vec<Var> {
+    sac_specs
+        .iter()
+        .map(|s| {
+            let t = Tensor::from_slice(
+                &flat[s.offset..s.offset + s.len()],
+                s.shape.as_slice(),
+                &Device::Cpu,
+            )
+            .unwrap();
+            Var::from_tensor(&t).unwrap()
+        })
+        .collect()
+}
+
+fn close(name: &str, got: &[f32], want: &[f32]) {
+    let scale = want.iter().fold(1e-3f32, |m, v| m.max(v.abs()));
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert!(
+            (g - w).abs() <= 2e-4 * scale,
+            "{name}[{i}]: {g} vs autograd {w} (scale {scale})"
+        );
+    }
+}
+
+fn check_update_gradients(mode: Kernels) {
+    let cfg = SacConfig {
+        batch_size: 6,
+        buffer_size: 50,
+        learning_starts: 1000,
+        hidden: vec![5, 4],
+        ent_coef: EntCoefConfig::Auto { init: 0.7 },
+        ..SacConfig::default()
+    };
+    let (o, a) = (3, 2);
+    let mut sac = Sac::new(o, a, &cfg, 17, &Device::Cpu).unwrap();
+    sac.set_kernels(mode);
+    let mut x = 0.3f32;
+    for i in 0..20 {
+        let mut next = || {
+            x = (x * 3.7 + 0.11).sin();
+            x
+        };
+        let obs = [next(), next(), next()];
+        let act = [next() * 0.9, next() * 0.9];
+        let nobs = [next(), next(), next()];
+        sac.observe(&obs, &act, next(), &nobs, i % 7 == 3).unwrap();
+    }
+    let actor0 = kernels::to_host(&sac.actor.flat_values().unwrap()).unwrap();
+    let critic0 = kernels::to_host(&sac.critic.flat_values().unwrap()).unwrap();
+    let target0 = kernels::to_host(&sac.target).unwrap();
+    let log_alpha0 = kernels::to_host(&sac.log_alpha.flat_values().unwrap()).unwrap()[0];
+    sac.update().unwrap();
+    let critic1 = kernels::to_host(&sac.critic.flat_values().unwrap()).unwrap();
+    let b = cfg.batch_size;
+    let ws = &sac.ws;
+    let obs2 = ws.obs2.clone();
+    let obs = obs2.narrow(0, 0, b).unwrap();
+    let next_obs = obs2.narrow(0, b, b).unwrap();
+    let eps = ws.eps.clone();
+    let alpha = (log_alpha0 as f64).exp();
+    let layers = cfg.hidden.len() + 1;
+
+    // the policy on both halves, from the pre-update actor
+    let actor_vars = vars(&actor0, &sac.actor.specs);
+    let actor_p: Vec<Tensor> = actor_vars.iter().map(|v| v.as_tensor().clone()).collect();
+    let squash = |x: &Tensor, e: &Tensor| -> (Tensor, Tensor) {
+        let head = mlp(&actor_p, &[x], 0, 1, layers).unwrap();
+        let mu = head.narrow(1, 0, a).unwrap();
+        let ls = head.narrow(1, a, a).unwrap().clamp(-20f32, 2f32).unwrap();
+        let u = (&mu + (ls.exp().unwrap() * e).unwrap()).unwrap();
+        let act = u.tanh().unwrap();
+        let gauss = ((e.sqr().unwrap() * -0.5).unwrap() - &ls)
+            .unwrap()
+            .affine(1.0, -0.918_938_533)
+            .unwrap();
+        let corr = act
+            .sqr()
+            .unwrap()
+            .neg()
+            .unwrap()
+            .affine(1.0, 1.0)
+            .unwrap()
+            .log()
+            .unwrap();
+        let logp = (gauss - corr).unwrap().sum(1).unwrap();
+        (act, logp)
+    };
+    let (pi_next, logp_next) = squash(&next_obs, &eps.narrow(0, b, b).unwrap());
+    let target_p: Vec<Tensor> = vars(&target0, &sac.critic.specs)
+        .iter()
+        .map(|v| v.as_tensor().detach())
+        .collect();
+    let qt: Vec<Tensor> = (0..2)
+        .map(|k| {
+            mlp(&target_p, &[&next_obs, &pi_next.detach()], k, 2, layers)
+                .unwrap()
+                .squeeze(1)
+                .unwrap()
+        })
+        .collect();
+    let v = (qt[0].minimum(&qt[1]).unwrap() - (logp_next.detach() * alpha).unwrap()).unwrap();
+    let y = (&ws.reward
+        + ((ws.done.neg().unwrap() + 1.0).unwrap() * v)
+            .unwrap()
+            .affine(cfg.gamma, 0.0)
+            .unwrap())
+    .unwrap()
+    .detach();
+
+    // critic loss at the pre-update critic
+    let critic_vars = vars(&critic0, &sac.critic.specs);
+    let critic_p: Vec<Tensor> = critic_vars.iter().map(|v| v.as_tensor().clone()).collect();
+    let mut loss: Option<Tensor> = None;
+    for k in 0..2 {
+        let q = mlp(&critic_p, &[&obs, &ws.act], k, 2, layers)
+            .unwrap()
+            .squeeze(1)
+            .unwrap();
+        let l = ((q - &y).unwrap().sqr().unwrap().mean_all().unwrap() * 0.5).unwrap();
+        loss = Some(match loss {
+            None => l,
+            Some(acc) => (acc + l).unwrap(),
+        });
+    }
+    let grads = loss.unwrap().backward().unwrap();
+    let ours = kernels::to_host(&sac.critic.grad).unwrap();
+    for (s, var) in sac.critic.specs.iter().zip(&critic_vars) {
+        let want = grads
+            .get(var.as_tensor())
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        close(&s.name, &ours[s.offset..s.offset + s.len()], &want);
+    }
+
+    // actor loss through the updated critic
+    let (pi, logp) = squash(&obs, &eps.narrow(0, 0, b).unwrap());
+    let post_p: Vec<Tensor> = vars(&critic1, &sac.critic.specs)
+        .iter()
+        .map(|v| v.as_tensor().detach())
+        .collect();
+    let q: Vec<Tensor> = (0..2)
+        .map(|k| {
+            mlp(&post_p, &[&obs, &pi], k, 2, layers)
+                .unwrap()
+                .squeeze(1)
+                .unwrap()
+        })
+        .collect();
+    let actor_loss = ((&logp * alpha).unwrap() - q[0].minimum(&q[1]).unwrap())
+        .unwrap()
+        .mean_all()
+        .unwrap();
+    let grads = actor_loss.backward().unwrap();
+    let ours = kernels::to_host(&sac.actor.grad).unwrap();
+    for (s, var) in sac.actor.specs.iter().zip(&actor_vars) {
+        let want = grads
+            .get(var.as_tensor())
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        close(&s.name, &ours[s.offset..s.offset + s.len()], &want);
+    }
+    let al = kernels::to_host(&ws.actor_loss).unwrap()[0];
+    close(
+        "actor_loss",
+        &[al],
+        &[actor_loss.to_scalar::<f32>().unwrap()],
+    );
+
+    // entropy coefficient: ∂/∂log α of −log α·mean(logπ + H)
+    let g_alpha = kernels::to_host(&ws.alpha_grad).unwrap()[0];
+    let want = -(logp.mean_all().unwrap().to_scalar::<f32>().unwrap() - a as f32);
+    close("log_alpha", &[g_alpha], &[want]);
+    let _ = DType::F32;
+}
+
+#[test]
+fn fused_update_gradients_match_autograd() {
+    check_update_gradients(Kernels::Fused);
+}
+
+#[test]
+fn composite_update_gradients_match_autograd() {
+    check_update_gradients(Kernels::Composite);
+}
