@@ -1,1 +1,16 @@
-//! TODO(owner of this module): see HACKING.md.
+//! Analyses over the checked model: presence vectors and similarity (the paper's §4.2), the
+//! rules' M (stage lengths and learning parameters with provenance) and G (ranked chains of
+//! sub-tasks for a target). Plain data in, plain data out; nothing here prints.
+
+pub mod generate;
+pub mod model;
+pub mod schedule;
+pub mod similarity;
+
+pub use generate::{generate, Chain, GenerateError, GenerateRequest, Generated, Rejection};
+pub use model::{
+    builtin_default, CurriculumSpec, GenerateSpec, LengthSpec, Named, ParamsSpec, RuleArm, RuleSet, SimBound, SimRange,
+    StageSpec,
+};
+pub use schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
+pub use similarity::{Metric, TaskVectors};

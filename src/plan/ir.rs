@@ -238,6 +238,10 @@ pub struct Provenance {
     /// `length` or `params`.
     pub field: String,
     pub origin: Origin,
+    /// For `params`: the keys the set did not write, filled from the built-in default (in
+    /// [`Params`] field order). Empty (and omitted) otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub filled_from_default: Vec<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
