@@ -294,7 +294,7 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::model::{RuleArm, SimBound, SimRange};
+    use crate::analysis::model::{At, RuleArm, SimBound, SimRange};
     use crate::num::Num;
 
     fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
@@ -307,11 +307,11 @@ mod tests {
             after_episodes: Some(after),
             next: Some(next.to_string()),
             text: format!("arm {line}"),
-            line,
+            at: At::line(line),
         };
         RuleSet {
             name: "paper".into(),
-            line: 1,
+            at: At::line(1),
             metric: Metric::Cosine,
             arms: vec![
                 arm(None, bound("0.45", false), 60, "lr_1e4", 2),

@@ -10,11 +10,27 @@ use crate::plan::ir::{Cmp, EntCoef, Evaluation, Metric as StageMetric, Params, T
 
 use super::similarity::Metric;
 
+/// Where something was written: which file of the compilation (0 = the root file), the
+/// 1-based line, and the byte span in that file (for diagnostics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct At {
+    pub file: usize,
+    pub line: u32,
+    pub span: (usize, usize),
+}
+
+impl At {
+    /// A position known only by its line in the root file (hand-built models, tests).
+    pub fn line(line: u32) -> At {
+        At { file: 0, line, span: (0, 0) }
+    }
+}
+
 /// A `rules` block: the paper's M as similarity intervals.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuleSet {
     pub name: String,
-    pub line: u32,
+    pub at: At,
     /// The similarity measure the arms are written against (cosine unless stated).
     pub metric: Metric,
     pub arms: Vec<RuleArm>,
@@ -30,7 +46,7 @@ pub struct RuleArm {
     pub next: Option<String>,
     /// The arm as written (one line, comments dropped), for provenance.
     pub text: String,
-    pub line: u32,
+    pub at: At,
 }
 
 /// A similarity interval; a missing end is unbounded.
@@ -94,7 +110,7 @@ impl RuleSet {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ParamsSpec {
     pub name: String,
-    pub line: u32,
+    pub at: At,
     pub learning_rate: Option<Num>,
     pub tau: Option<Num>,
     pub gamma: Option<Num>,
@@ -171,22 +187,23 @@ impl ParamsSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Named {
     pub name: String,
-    pub line: u32,
+    pub at: At,
 }
 
 /// A stage's own length, when written.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LengthSpec {
     /// `for N episodes`
-    Episodes { episodes: u32, line: u32 },
-    /// `until METRIC CMP X over K episodes, at most N episodes`
-    Until { metric: StageMetric, cmp: Cmp, threshold: Num, window: u32, at_most: u32, line: u32 },
+    Episodes { episodes: u32, at: At },
+    /// `until METRIC CMP X over K episodes[, at most N episodes]`; without `at most` (only
+    /// before the last stage) the cap comes from the rules.
+    Until { metric: StageMetric, cmp: Cmp, threshold: Num, window: u32, at_most: Option<u32>, at: At },
 }
 
 impl LengthSpec {
-    pub fn line(&self) -> u32 {
+    pub fn at(&self) -> At {
         match self {
-            LengthSpec::Episodes { line, .. } | LengthSpec::Until { line, .. } => *line,
+            LengthSpec::Episodes { at, .. } | LengthSpec::Until { at, .. } => *at,
         }
     }
 }
@@ -194,7 +211,7 @@ impl LengthSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct StageSpec {
     pub task: String,
-    pub line: u32,
+    pub at: At,
     pub length: Option<LengthSpec>,
     /// `with P`
     pub params: Option<Named>,
@@ -206,7 +223,7 @@ pub struct StageSpec {
 pub struct CurriculumSpec {
     pub name: String,
     pub doc: Option<String>,
-    pub line: u32,
+    pub at: At,
     pub rules: Option<Named>,
     pub default: Option<Named>,
     pub stages: Vec<StageSpec>,
@@ -219,7 +236,7 @@ pub struct CurriculumSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GenerateSpec {
     pub name: String,
-    pub line: u32,
+    pub at: At,
     pub target: String,
     /// Candidate sub-tasks; empty = every other task of the compilation.
     pub from: Vec<String>,

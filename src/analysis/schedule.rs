@@ -5,25 +5,26 @@
 //! sim(task_i, task_{i+1}) is fired once. Stage i's length is its own `for`/`until` when
 //! written, else that arm's `after N episodes`; stage i+1's params are its own `with P` when
 //! written, else that arm's `next P`. The first stage uses `with P`, else the curriculum's
-//! `default`, else the built-in default. The last stage has no successor, so its length
-//! must be written.
+//! `default`, else the built-in default; so does a later stage whose arm names no `next`.
+//! The last stage has no successor, so its length must be written. An `until` stage before
+//! the last written without `at most` is capped by its arm's `after N episodes`.
 
-use super::model::{CurriculumSpec, LengthSpec, ParamsSpec, RuleSet};
+use super::model::{builtin_default, At, CurriculumSpec, LengthSpec, ParamsSpec, RuleSet};
 use super::similarity::{Metric, TaskVectors};
-use crate::plan::ir::{Origin, Provenance, Stage, Transition};
+use crate::plan::ir::{Origin, Params, Provenance, Stage, Transition};
 use std::fmt;
 
-/// A curriculum M cannot schedule, at the source line to blame.
+/// A curriculum M cannot schedule, at the source position to blame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduleError {
-    pub line: u32,
+    pub at: At,
     pub message: String,
     pub help: Option<String>,
 }
 
 impl fmt::Display for ScheduleError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}: {}", self.line, self.message)?;
+        write!(f, "line {}: {}", self.at.line, self.message)?;
         if let Some(h) = &self.help {
             write!(f, " (help: {h})")?;
         }
@@ -40,12 +41,14 @@ pub struct ScheduleContext<'a> {
     pub vectors: &'a TaskVectors,
     /// Control steps per episode of a task (None: unknown task).
     pub episode_steps: &'a dyn Fn(&str) -> Option<u32>,
+    /// Display names of the compilation's files, by [`At::file`]; provenance names a file
+    /// only when it is not the root (index 0).
+    pub files: &'a [String],
 }
 
 /// The rule arm fired for one consecutive pair.
 #[derive(Debug, Clone, PartialEq)]
 struct Fired {
-    rules: String,
     arm: usize,
     from: String,
     to: String,
@@ -60,6 +63,31 @@ impl<'a> ScheduleContext<'a> {
     fn params_set(&self, name: &str) -> Option<&'a ParamsSpec> {
         self.params.iter().find(|p| p.name == name)
     }
+
+    fn file(&self, at: At) -> Option<String> {
+        if at.file == 0 {
+            None
+        } else {
+            self.files.get(at.file).cloned()
+        }
+    }
+
+    fn explicit(&self, at: At) -> Origin {
+        Origin::Explicit { line: at.line, file: self.file(at) }
+    }
+
+    fn derived(&self, set: &RuleSet, f: &Fired) -> Origin {
+        let arm = &set.arms[f.arm];
+        Origin::Derived {
+            rules: set.name.clone(),
+            arm: arm.text.clone(),
+            line: arm.at.line,
+            from: f.from.clone(),
+            to: f.to.clone(),
+            similarity: f.similarity,
+            file: self.file(arm.at),
+        }
+    }
 }
 
 /// The similarity measure a curriculum's transitions use: its rules' metric, else cosine.
@@ -71,49 +99,50 @@ pub fn curriculum_metric(cur: &CurriculumSpec, rules: &[RuleSet]) -> Metric {
         .unwrap_or_default()
 }
 
+fn err(at: At, message: String, help: Option<&str>) -> ScheduleError {
+    ScheduleError { at, message, help: help.map(str::to_string) }
+}
+
+/// Resolved params, the keys filled from the built-in default, and why.
+type ParamsChoice = (Params, Vec<String>, Origin);
+
 /// Run M over a curriculum: every stage resolved, or every problem found.
 pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<Stage>, Vec<ScheduleError>> {
     let mut errors = Vec::new();
     let rules = match &cur.rules {
         None => None,
-        Some(r) => match cx.rule_set(&r.name) {
-            Some(set) => Some(set),
-            None => {
-                errors.push(ScheduleError {
-                    line: r.line,
-                    message: format!("curriculum `{}` names rules `{}`, which are not declared", cur.name, r.name),
-                    help: None,
-                });
-                None
+        Some(r) => {
+            let found = cx.rule_set(&r.name);
+            if found.is_none() {
+                errors.push(err(
+                    r.at,
+                    format!("curriculum `{}` names rules `{}`, which are not declared", cur.name, r.name),
+                    None,
+                ));
             }
-        },
+            found
+        }
     };
     if cur.stages.is_empty() {
-        errors.push(ScheduleError {
-            line: cur.line,
-            message: format!("curriculum `{}` has no stages", cur.name),
-            help: Some("add at least one `stage TASK for N episodes`".into()),
-        });
+        errors.push(err(
+            cur.at,
+            format!("curriculum `{}` has no stages", cur.name),
+            Some("add at least one `stage TASK for N episodes`"),
+        ));
         return Err(errors);
     }
     let mut indices = Vec::with_capacity(cur.stages.len());
     for st in &cur.stages {
         match cx.vectors.index(&st.task) {
             Some(i) => indices.push(i),
-            None => {
-                errors.push(ScheduleError {
-                    line: st.line,
-                    message: format!("stage names task `{}`, which is not declared", st.task),
-                    help: None,
-                });
-            }
+            None => errors.push(err(st.at, format!("stage names task `{}`, which is not declared", st.task), None)),
         }
     }
     if !errors.is_empty() {
         return Err(errors);
     }
 
-    // One fired arm per consecutive pair (None without rules or when no arm holds).
+    // One fired arm per consecutive pair (None without rules, or when no arm holds).
     let metric = rules.map(|r| r.metric).unwrap_or_default();
     let mut fired: Vec<Option<Fired>> = Vec::with_capacity(cur.stages.len().saturating_sub(1));
     for (i, pair) in cur.stages.windows(2).enumerate() {
@@ -123,127 +152,155 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
         };
         let s = cx.vectors.sim(metric, indices[i], indices[i + 1]);
         match set.arm_for(s) {
-            Some(arm) => fired.push(Some(Fired {
-                rules: set.name.clone(),
-                arm,
-                from: pair[0].task.clone(),
-                to: pair[1].task.clone(),
-                similarity: s,
-            })),
+            Some(arm) => {
+                fired.push(Some(Fired { arm, from: pair[0].task.clone(), to: pair[1].task.clone(), similarity: s }))
+            }
             None => {
-                // Only a hand-built rule set can get here: the checker rejects gaps.
-                let needed = pair[0].length.is_none() || pair[1].params.is_none();
+                // Only a hand-built rule set gets here: the checker rejects gaps.
+                let needed = !matches!(pair[0].length, Some(LengthSpec::Episodes { .. }))
+                    || pair[1].params.is_none();
                 if needed {
-                    errors.push(ScheduleError {
-                        line: pair[1].line,
-                        message: format!(
+                    errors.push(err(
+                        pair[1].at,
+                        format!(
                             "no arm of rules `{}` holds similarity {:.3} of `{}` → `{}`",
                             set.name, s, pair[0].task, pair[1].task
                         ),
-                        help: Some("make the rules cover 0..=1 without gaps".into()),
-                    });
+                        Some("make the rules cover 0..=1 without gaps"),
+                    ));
                 }
                 fired.push(None);
             }
         }
     }
 
-    let default_params = match &cur.default {
-        None => Ok((crate::analysis::model::builtin_default(), Vec::new(), Origin::Default { line: None })),
+    let default_params: Result<ParamsChoice, ScheduleError> = match &cur.default {
+        None => Ok((builtin_default(), Vec::new(), Origin::Default { line: None, file: None })),
         Some(d) => match cx.params_set(&d.name) {
             Some(p) => {
                 let (params, filled) = p.resolve();
-                Ok((params, filled, Origin::Default { line: Some(d.line) }))
+                Ok((params, filled, Origin::Default { line: Some(d.at.line), file: cx.file(d.at) }))
             }
-            None => Err(ScheduleError {
-                line: d.line,
-                message: format!("`default {}`: no params set `{}` is declared", d.name, d.name),
-                help: None,
-            }),
+            None => Err(err(d.at, format!("`default {}`: no params set `{}` is declared", d.name, d.name), None)),
         },
     };
 
     let last = cur.stages.len() - 1;
     let mut stages = Vec::with_capacity(cur.stages.len());
     for (i, st) in cur.stages.iter().enumerate() {
-        let arm_out = if i < last { fired[i].as_ref() } else { None };
-        let arm_in = if i > 0 { fired[i - 1].as_ref() } else { None };
+        let arm_out = if i < last { fired[i].as_ref().zip(rules) } else { None };
+        let arm_in = if i > 0 { fired[i - 1].as_ref().zip(rules) } else { None };
+        let mut provenance = Vec::with_capacity(2);
 
         // Length.
-        let length = match (&st.length, arm_out) {
-            (Some(spec), _) => Some((transition_of(spec), Origin::Explicit { line: spec.line() })),
-            (None, Some(f)) => {
-                let set = rules.expect("an arm fired, so the rules exist");
-                let arm = &set.arms[f.arm];
-                match arm.after_episodes {
-                    Some(n) => Some((Transition::Episodes { episodes: n }, derived(set, f))),
-                    None => {
-                        errors.push(ScheduleError {
-                            line: st.line,
-                            message: format!(
-                                "stage `{}` has no length and the arm that fires for it (line {}: `{}`) gives none",
-                                st.task, arm.line, arm.text
-                            ),
-                            help: Some("write `for N episodes` on the stage or `after N episodes` in the arm".into()),
-                        });
+        let no_arm_length = |what: &str, set: &RuleSet, f: &Fired| {
+            let arm = &set.arms[f.arm];
+            err(
+                st.at,
+                format!(
+                    "stage `{}` has {what} and the arm that fires for sim({}, {}) = {:.3} (line {}: `{}`) gives no `after N episodes`",
+                    st.task, f.from, f.to, f.similarity, arm.at.line, arm.text
+                ),
+                Some("write the length on the stage, or `after N episodes` in the arm"),
+            )
+        };
+        let transition = match (&st.length, arm_out) {
+            (Some(LengthSpec::Episodes { episodes, at }), _) => {
+                provenance.push(prov("length", cx.explicit(*at), Vec::new()));
+                Some(Transition::Episodes { episodes: *episodes })
+            }
+            (Some(LengthSpec::Until { metric, cmp, threshold, window, at_most, at }), arm) => {
+                provenance.push(prov("length", cx.explicit(*at), Vec::new()));
+                let cap = match (at_most, arm) {
+                    (Some(n), _) => Some(*n),
+                    (None, Some((f, set))) => match set.arms[f.arm].after_episodes {
+                        Some(n) => {
+                            provenance.push(prov("at_most", cx.derived(set, f), Vec::new()));
+                            Some(n)
+                        }
+                        None => {
+                            errors.push(no_arm_length("`until` without `at most`", set, f));
+                            None
+                        }
+                    },
+                    (None, None) => {
+                        if i == last || cur.rules.is_none() {
+                            errors.push(err(
+                                *at,
+                                format!("stage `{}`: `until` needs `at most N episodes` here", st.task),
+                                Some(if i == last {
+                                    "the last stage has no later stage to derive a cap from"
+                                } else {
+                                    "or name `rules R` in the curriculum to derive the cap"
+                                }),
+                            ));
+                        }
                         None
                     }
-                }
-            }
-            (None, None) => {
-                let (message, help) = if i == last {
-                    (
-                        format!("the last stage (`{}`) has no length: no later stage to derive one from", st.task),
-                        "write `for N episodes` or `until success >= X over K episodes, at most N episodes`",
-                    )
-                } else if rules.is_none() && cur.rules.is_none() {
-                    (
-                        format!("stage `{}` has no length and curriculum `{}` names no rules", st.task, cur.name),
-                        "write `for N episodes` on the stage, or `rules R` in the curriculum",
-                    )
-                } else {
-                    // Unknown rules or no arm held: already reported above.
-                    continue;
                 };
-                errors.push(ScheduleError { line: st.line, message, help: Some(help.into()) });
+                cap.map(|at_most| Transition::Metric {
+                    metric: *metric,
+                    cmp: *cmp,
+                    threshold: threshold.clone(),
+                    window: *window,
+                    at_most,
+                })
+            }
+            (None, Some((f, set))) => match set.arms[f.arm].after_episodes {
+                Some(n) => {
+                    provenance.push(prov("length", cx.derived(set, f), Vec::new()));
+                    Some(Transition::Episodes { episodes: n })
+                }
+                None => {
+                    errors.push(no_arm_length("no length", set, f));
+                    None
+                }
+            },
+            (None, None) => {
+                if i == last {
+                    errors.push(err(
+                        st.at,
+                        format!("the last stage (`{}`) has no length: no later stage to derive one from", st.task),
+                        Some("write `for N episodes` or `until success >= X over K episodes, at most N episodes`"),
+                    ));
+                } else if cur.rules.is_none() {
+                    errors.push(err(
+                        st.at,
+                        format!("stage `{}` has no length and curriculum `{}` names no rules", st.task, cur.name),
+                        Some("write `for N episodes` on the stage, or `rules R` in the curriculum"),
+                    ));
+                } // else: unknown rules or no arm held, already reported.
                 None
             }
         };
 
         // Params.
-        let params = if let Some(w) = &st.params {
+        let params: Option<ParamsChoice> = if let Some(w) = &st.params {
             match cx.params_set(&w.name) {
                 Some(p) => {
                     let (params, filled) = p.resolve();
-                    Some((params, filled, Origin::Explicit { line: w.line }))
+                    Some((params, filled, cx.explicit(w.at)))
                 }
                 None => {
-                    errors.push(ScheduleError {
-                        line: w.line,
-                        message: format!("`with {}`: no params set `{}` is declared", w.name, w.name),
-                        help: None,
-                    });
+                    errors.push(err(w.at, format!("`with {}`: no params set `{}` is declared", w.name, w.name), None));
                     None
                 }
             }
-        } else if let (Some(f), Some(set)) = (arm_in, rules) {
-            match &set.arms[f.arm].next {
-                Some(next) => match cx.params_set(next) {
-                    Some(p) => {
-                        let (params, filled) = p.resolve();
-                        Some((params, filled, derived(set, f)))
-                    }
-                    None => {
-                        errors.push(ScheduleError {
-                            line: set.arms[f.arm].line,
-                            message: format!("rule arm names params `{next}`, which are not declared"),
-                            help: None,
-                        });
-                        None
-                    }
-                },
-                // An arm without `next` leaves the stage on the default parameters.
-                None => default_params.clone().ok(),
+        } else if let Some((f, set)) = arm_in.filter(|(f, set)| set.arms[f.arm].next.is_some()) {
+            let next = set.arms[f.arm].next.as_deref().expect("filtered on next");
+            match cx.params_set(next) {
+                Some(p) => {
+                    let (params, filled) = p.resolve();
+                    Some((params, filled, cx.derived(set, f)))
+                }
+                None => {
+                    errors.push(err(
+                        set.arms[f.arm].at,
+                        format!("rule arm names params `{next}`, which are not declared"),
+                        None,
+                    ));
+                    None
+                }
             }
         } else {
             match &default_params {
@@ -257,33 +314,26 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
             }
         };
 
-        let transfer = st.transfer.or(cur.transfer).unwrap_or_default();
-        if let (Some((transition, length_origin)), Some((params, filled, params_origin))) = (length, params) {
-            let max_episodes = match &transition {
-                Transition::Episodes { episodes } => *episodes,
-                Transition::Metric { at_most, .. } => *at_most,
-            };
-            let Some(steps) = (cx.episode_steps)(&st.task) else {
-                errors.push(ScheduleError {
-                    line: st.line,
-                    message: format!("task `{}` has no episode length", st.task),
-                    help: None,
-                });
-                continue;
-            };
-            stages.push(Stage {
-                task: st.task.clone(),
-                transition,
-                max_episodes,
-                max_steps: u64::from(max_episodes) * u64::from(steps),
-                params,
-                transfer,
-                provenance: vec![
-                    Provenance { field: "length".into(), origin: length_origin, filled_from_default: Vec::new() },
-                    Provenance { field: "params".into(), origin: params_origin, filled_from_default: filled },
-                ],
-            });
-        }
+        let (Some(transition), Some((params, filled, params_origin))) = (transition, params) else { continue };
+        let Some(steps) = (cx.episode_steps)(&st.task) else {
+            errors.push(err(st.at, format!("task `{}` has no episode length", st.task), None));
+            continue;
+        };
+        let max_episodes = match &transition {
+            Transition::Episodes { episodes } => *episodes,
+            Transition::Metric { at_most, .. } => *at_most,
+        };
+        // `length` first, then `at_most` when derived, then `params`.
+        provenance.push(prov("params", params_origin, filled));
+        stages.push(Stage {
+            task: st.task.clone(),
+            transition,
+            max_episodes,
+            max_steps: u64::from(max_episodes) * u64::from(steps),
+            params,
+            transfer: st.transfer.or(cur.transfer).unwrap_or_default(),
+            provenance,
+        });
     }
     if errors.is_empty() {
         Ok(stages)
@@ -292,27 +342,180 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
     }
 }
 
-fn derived(set: &RuleSet, f: &Fired) -> Origin {
-    let arm = &set.arms[f.arm];
-    Origin::Derived {
-        rules: set.name.clone(),
-        arm: arm.text.clone(),
-        line: arm.line,
-        from: f.from.clone(),
-        to: f.to.clone(),
-        similarity: f.similarity,
-    }
+fn prov(field: &str, origin: Origin, filled: Vec<String>) -> Provenance {
+    Provenance { field: field.to_string(), origin, filled_from_default: filled }
 }
 
-fn transition_of(spec: &LengthSpec) -> Transition {
-    match spec {
-        LengthSpec::Episodes { episodes, .. } => Transition::Episodes { episodes: *episodes },
-        LengthSpec::Until { metric, cmp, threshold, window, at_most, .. } => Transition::Metric {
-            metric: *metric,
-            cmp: *cmp,
-            threshold: threshold.clone(),
-            window: *window,
-            at_most: *at_most,
-        },
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::model::{Named, RuleArm, SimBound, SimRange, StageSpec};
+    use crate::num::Num;
+    use crate::plan::ir::{Cmp, Evaluation, Metric as StageMetric};
+
+    fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
+        Some(SimBound { value: Num::parse(v).unwrap(), inclusive })
+    }
+
+    fn paper_rules() -> RuleSet {
+        let arm = |lo, hi, after, next: &str, line| RuleArm {
+            range: SimRange { lo, hi },
+            after_episodes: after,
+            next: Some(next.to_string()),
+            text: format!("arm {line}"),
+            at: At::line(line),
+        };
+        RuleSet {
+            name: "paper".into(),
+            at: At::line(1),
+            metric: Metric::Cosine,
+            arms: vec![
+                arm(None, bound("0.45", false), Some(60), "lr_1e4", 2),
+                arm(bound("0.45", true), bound("0.65", false), Some(300), "lr_1e4", 3),
+                arm(bound("0.65", true), None, Some(1200), "lr_1e5", 4),
+            ],
+        }
+    }
+
+    fn params() -> Vec<ParamsSpec> {
+        ["lr_1e4", "lr_1e5"]
+            .iter()
+            .map(|n| ParamsSpec {
+                name: n.to_string(),
+                learning_rate: Some(Num::parse(&n[3..].replace("e", "e-")).unwrap()),
+                ..Default::default()
+            })
+            .collect()
+    }
+
+    fn vectors() -> TaskVectors {
+        let rows: [(&str, [u8; 8]); 3] = [
+            ("grasp", [1, 1, 0, 1, 0, 1, 0, 0]),
+            ("pick", [1, 0, 1, 1, 1, 0, 0, 0]),
+            ("stack", [1, 0, 1, 1, 1, 0, 1, 1]),
+        ];
+        TaskVectors::from_vectors(
+            (0..8).map(|i| format!("c{i}")).collect(),
+            rows.iter().map(|r| r.0.to_string()).collect(),
+            rows.iter().map(|r| r.1.to_vec()).collect(),
+            rows.iter().map(|r| r.1.iter().map(|&x| f64::from(x)).collect()).collect(),
+        )
+    }
+
+    fn stage(task: &str, line: u32, length: Option<LengthSpec>, with: Option<&str>) -> StageSpec {
+        StageSpec {
+            task: task.into(),
+            at: At::line(line),
+            length,
+            params: with.map(|w| Named { name: w.into(), at: At::line(line) }),
+            transfer: None,
+        }
+    }
+
+    fn curriculum(stages: Vec<StageSpec>, rules: bool, default: Option<&str>) -> CurriculumSpec {
+        CurriculumSpec {
+            name: "c".into(),
+            doc: None,
+            at: At::line(10),
+            rules: rules.then(|| Named { name: "paper".into(), at: At::line(11) }),
+            default: default.map(|d| Named { name: d.into(), at: At::line(12) }),
+            stages,
+            transfer: None,
+            seeds: vec![0],
+            evaluation: Evaluation { every_episodes: 0, episodes: 0 },
+        }
+    }
+
+    fn run(cur: &CurriculumSpec) -> Result<Vec<Stage>, Vec<ScheduleError>> {
+        let rules = [paper_rules()];
+        let params = params();
+        let tv = vectors();
+        let steps = |_: &str| Some(1666);
+        let files = ["root.kcac".to_string()];
+        schedule(cur, &ScheduleContext { rules: &rules, params: &params, vectors: &tv, episode_steps: &steps, files: &files })
+    }
+
+    fn episodes(n: u32) -> Option<LengthSpec> {
+        Some(LengthSpec::Episodes { episodes: n, at: At::line(20) })
+    }
+
+    #[test]
+    fn derives_lengths_and_params_from_the_arms() {
+        let cur = curriculum(
+            vec![stage("grasp", 13, None, None), stage("pick", 14, None, None), stage("stack", 15, episodes(2500), None)],
+            true,
+            Some("lr_1e4"),
+        );
+        let st = run(&cur).unwrap();
+        let lens: Vec<u32> = st.iter().map(|s| s.max_episodes).collect();
+        assert_eq!(lens, [300, 1200, 2500]);
+        let names: Vec<&str> = st.iter().map(|s| s.params.name.as_str()).collect();
+        assert_eq!(names, ["lr_1e4", "lr_1e4", "lr_1e5"]);
+        assert_eq!(st[2].max_steps, 2500 * 1666);
+        assert_eq!(st[0].provenance[1].origin, Origin::Default { line: Some(12), file: None });
+        match &st[2].provenance[1].origin {
+            Origin::Derived { from, to, similarity, line, .. } => {
+                assert_eq!((from.as_str(), to.as_str(), *line), ("pick", "stack", 4));
+                assert_eq!(format!("{similarity:.3}"), "0.816");
+            }
+            o => panic!("{o:?}"),
+        }
+        assert!(st[2].provenance[1].filled_from_default.contains(&"tau".to_string()));
+        assert_eq!(st[2].provenance[0].origin, Origin::Explicit { line: 20, file: None });
+    }
+
+    #[test]
+    fn explicit_values_win_and_the_builtin_default_starts() {
+        let cur = curriculum(
+            vec![stage("grasp", 13, episodes(60), None), stage("stack", 15, episodes(100), Some("lr_1e4"))],
+            true,
+            None,
+        );
+        let st = run(&cur).unwrap();
+        assert_eq!(st[0].max_episodes, 60);
+        assert_eq!(st[0].params, builtin_default());
+        assert_eq!(st[0].provenance[1].origin, Origin::Default { line: None, file: None });
+        assert_eq!(st[1].params.name, "lr_1e4");
+        assert_eq!(st[1].provenance[1].origin, Origin::Explicit { line: 15, file: None });
+    }
+
+    #[test]
+    fn until_without_cap_takes_the_arm_length() {
+        let until = |at_most| {
+            Some(LengthSpec::Until {
+                metric: StageMetric::Success,
+                cmp: Cmp::Ge,
+                threshold: Num::parse("0.9").unwrap(),
+                window: 20,
+                at_most,
+                at: At::line(30),
+            })
+        };
+        let cur = curriculum(vec![stage("pick", 13, until(None), None), stage("stack", 15, episodes(10), None)], true, None);
+        let st = run(&cur).unwrap();
+        assert_eq!(st[0].max_episodes, 1200);
+        assert_eq!(st[0].provenance.iter().map(|p| p.field.as_str()).collect::<Vec<_>>(), ["length", "at_most", "params"]);
+        // Without rules the cap cannot be derived.
+        let bare = curriculum(vec![stage("pick", 13, until(None), None), stage("stack", 15, episodes(10), None)], false, None);
+        let e = run(&bare).unwrap_err();
+        assert!(e[0].message.contains("needs `at most"), "{e:?}");
+    }
+
+    #[test]
+    fn reports_every_problem() {
+        let cur = curriculum(
+            vec![stage("grasp", 13, None, Some("nope")), stage("stack", 15, None, None)],
+            false,
+            Some("missing"),
+        );
+        let e = run(&cur).unwrap_err();
+        let msgs: Vec<&str> = e.iter().map(|e| e.message.as_str()).collect();
+        assert_eq!(e.len(), 4, "{msgs:?}");
+        assert!(msgs[0].contains("names no rules"));
+        assert!(msgs[1].contains("`with nope`"));
+        assert!(msgs[2].contains("last stage (`stack`) has no length"));
+        assert!(msgs[3].contains("`default missing`"));
+        let unknown = curriculum(vec![stage("ghost", 13, episodes(1), None)], false, None);
+        assert!(run(&unknown).unwrap_err()[0].message.contains("task `ghost`"));
     }
 }

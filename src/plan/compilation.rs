@@ -6,7 +6,7 @@
 //! compilation always gives the same plan, byte for byte.
 
 use super::ir::{Component, Evaluation, Placement, Plan, Scene, Similarity, Source, Success, Task, PLAN_VERSION};
-use crate::analysis::model::{CurriculumSpec, GenerateSpec, ParamsSpec, RuleSet};
+use crate::analysis::model::{At, CurriculumSpec, GenerateSpec, ParamsSpec, RuleSet};
 use crate::analysis::schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 use crate::analysis::similarity::{self, Metric, TaskVectors};
 use crate::num::Num;
@@ -30,7 +30,7 @@ pub enum EpisodeLength {
 pub struct TaskDecl {
     pub name: String,
     pub doc: Option<String>,
-    pub line: u32,
+    pub at: At,
     /// In the order written (`extends` resolved: the parent's first, overridden in place).
     pub placements: Vec<Placement>,
     pub reward: Vec<RewardItem>,
@@ -43,6 +43,8 @@ pub struct TaskDecl {
 pub struct Compilation {
     /// The root file as given on the command line.
     pub file: String,
+    /// Display names of every file in load order (the root first); [`At::file`] indexes it.
+    pub files: Vec<String>,
     /// SHA-256 of the root file and every imported file, concatenated in load order.
     pub sha256: String,
     pub scene: Scene,
@@ -87,7 +89,7 @@ pub enum BuildError {
     /// M could not schedule the curriculum.
     Schedule { curriculum: String, errors: Vec<ScheduleError> },
     /// A task's episode length is not a positive number of control steps.
-    Episode { task: String, line: u32, message: String },
+    Episode { task: String, at: At, message: String },
 }
 
 impl std::fmt::Display for BuildError {
@@ -111,7 +113,7 @@ impl std::fmt::Display for BuildError {
                 }
                 Ok(())
             }
-            BuildError::Episode { task, line, message } => write!(f, "line {line}: task `{task}`: {message}"),
+            BuildError::Episode { task, at, message } => write!(f, "line {}: task `{task}`: {message}", at.line),
         }
     }
 }
@@ -143,7 +145,7 @@ impl Compilation {
 
     /// Control steps per episode of a task.
     pub fn episode_steps(&self, task: &TaskDecl) -> Result<u32, BuildError> {
-        let bad = |message: String| BuildError::Episode { task: task.name.clone(), line: task.line, message };
+        let bad = |message: String| BuildError::Episode { task: task.name.clone(), at: task.at, message };
         let steps = match &task.episode {
             EpisodeLength::Steps(n) => u64::from(*n),
             EpisodeLength::Seconds(s) => {
@@ -221,7 +223,13 @@ impl Compilation {
             None => (Vec::new(), String::new(), None, Vec::new(), Evaluation { every_episodes: 0, episodes: 0 }),
             Some(c) => {
                 let lookup = |task: &str| self.tasks.iter().position(|t| t.name == task).map(|i| steps[i]);
-                let cx = ScheduleContext { rules: &self.rules, params: &self.params, vectors: &vectors, episode_steps: &lookup };
+                let cx = ScheduleContext {
+                    rules: &self.rules,
+                    params: &self.params,
+                    vectors: &vectors,
+                    episode_steps: &lookup,
+                    files: &self.files,
+                };
                 let stages = schedule(c, &cx)
                     .map_err(|errors| BuildError::Schedule { curriculum: c.name.clone(), errors })?;
                 (stages, c.name.clone(), c.doc.clone(), c.seeds.clone(), c.evaluation.clone())

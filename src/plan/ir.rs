@@ -235,7 +235,8 @@ impl Default for Transfer {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Provenance {
-    /// `length` or `params`.
+    /// `length`, `params`, or `at_most` (the cap of an `until` stage written without one,
+    /// taken from the rules).
     pub field: String,
     pub origin: Origin,
     /// For `params`: the keys the set did not write, filled from the built-in default (in
@@ -248,11 +249,32 @@ pub struct Provenance {
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Origin {
     /// Written in the curriculum at this source line.
-    Explicit { line: u32 },
-    /// The curriculum's `default` or the built-in default.
-    Default { line: Option<u32> },
+    Explicit {
+        line: u32,
+        /// The file it was written in, when not the plan's root file (an import).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        file: Option<String>,
+    },
+    /// The curriculum's `default` (its line) or the built-in default (no line).
+    Default {
+        line: Option<u32>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        file: Option<String>,
+    },
     /// Derived by a rule arm from the similarity of two consecutive tasks.
-    Derived { rules: String, arm: String, line: u32, from: String, to: String, similarity: f64 },
+    Derived {
+        rules: String,
+        /// The arm as written.
+        arm: String,
+        /// The arm's line.
+        line: u32,
+        from: String,
+        to: String,
+        similarity: f64,
+        /// The file the rules were written in, when not the plan's root file.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        file: Option<String>,
+    },
 }
 
 /// Periodic deterministic evaluation (the policy mean, no learning).
