@@ -36,7 +36,10 @@ impl fmt::Display for EnvError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             EnvError::ActionLength { expected, got } => {
-                write!(f, "action has {got} entries, the environment expects {expected}")
+                write!(
+                    f,
+                    "action has {got} entries, the environment expects {expected}"
+                )
             }
             EnvError::NonFiniteAction { index } => {
                 write!(f, "action entry {index} is not finite (NaN or infinity)")
@@ -63,7 +66,10 @@ pub trait Env {
 /// Check an action before it reaches any physics: right length, all finite.
 pub fn validate_action(action: &[f32], expected: usize) -> Result<(), EnvError> {
     if action.len() != expected {
-        return Err(EnvError::ActionLength { expected, got: action.len() });
+        return Err(EnvError::ActionLength {
+            expected,
+            got: action.len(),
+        });
     }
     match action.iter().position(|a| !a.is_finite()) {
         Some(index) => Err(EnvError::NonFiniteAction { index }),

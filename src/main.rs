@@ -7,7 +7,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "kcacc", version, about = "Compile and run .kcac cross-task curricula (KCAC)")]
+#[command(
+    name = "kcacc",
+    version,
+    about = "Compile and run .kcac cross-task curricula (KCAC)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -22,7 +22,10 @@ impl Num {
         if !value.is_finite() || serde_json::from_str::<serde_json::Number>(text).is_err() {
             return None;
         }
-        Some(Num { value, text: text.to_string() })
+        Some(Num {
+            value,
+            text: text.to_string(),
+        })
     }
 
     /// A number computed by the compiler (not written by a user): shortest round-trip text.
@@ -40,7 +43,10 @@ impl Num {
             Some(rest) => rest.to_string(),
             None => format!("-{}", self.text),
         };
-        Num { value: -self.value, text }
+        Num {
+            value: -self.value,
+            text,
+        }
     }
 }
 
@@ -57,7 +63,8 @@ impl<'de> Deserialize<'de> for Num {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Num, D::Error> {
         let raw: Box<RawValue> = Deserialize::deserialize(d)?;
         let text = raw.get().trim();
-        Num::parse(text).ok_or_else(|| D::Error::custom(format!("expected a finite number, found `{text}`")))
+        Num::parse(text)
+            .ok_or_else(|| D::Error::custom(format!("expected a finite number, found `{text}`")))
     }
 }
 

@@ -52,7 +52,10 @@ pub struct Chain {
 
 impl Chain {
     fn final_similarity(&self) -> f64 {
-        *self.steps.last().expect("a chain has at least one transition")
+        *self
+            .steps
+            .last()
+            .expect("a chain has at least one transition")
     }
 }
 
@@ -80,7 +83,10 @@ pub enum GenerateError {
     UnknownTask(String),
     BadRequest(String),
     /// No chain is valid; one reason per candidate.
-    NoChain { target: String, reasons: Vec<Rejection> },
+    NoChain {
+        target: String,
+        reasons: Vec<Rejection>,
+    },
 }
 
 impl fmt::Display for GenerateError {
@@ -123,9 +129,17 @@ struct Search<'a> {
 }
 
 /// Arm index and episodes of the transition a → b, or None when the arm gives no length.
-fn step(tv: &TaskVectors, metric: Metric, rules: &RuleSet, a: usize, b: usize) -> (f64, Option<(usize, u32)>) {
+fn step(
+    tv: &TaskVectors,
+    metric: Metric,
+    rules: &RuleSet,
+    a: usize,
+    b: usize,
+) -> (f64, Option<(usize, u32)>) {
     let s = tv.sim(metric, a, b);
-    let fired = rules.arm_for(s).and_then(|arm| rules.arms[arm].after_episodes.map(|n| (arm, n)));
+    let fired = rules
+        .arm_for(s)
+        .and_then(|arm| rules.arms[arm].after_episodes.map(|n| (arm, n)));
     (s, fired)
 }
 
@@ -183,7 +197,10 @@ impl Search<'_> {
             }
         }
         let tasks_idx: Vec<usize> = path.iter().map(|&p| self.order[p]).collect();
-        let mut tasks: Vec<String> = tasks_idx.iter().map(|&i| self.tv.tasks[i].clone()).collect();
+        let mut tasks: Vec<String> = tasks_idx
+            .iter()
+            .map(|&i| self.tv.tasks[i].clone())
+            .collect();
         tasks.push(self.tv.tasks[self.target].clone());
         let chain = Chain {
             tasks,
@@ -220,7 +237,9 @@ fn rank(a: &Chain, ak: &[usize], b: &Chain, bk: &[usize]) -> Ordering {
 
 /// Enumerate, filter and rank chains for `req.target` (the paper's G).
 pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated, GenerateError> {
-    let target = tv.index(req.target).ok_or_else(|| GenerateError::UnknownTask(req.target.to_string()))?;
+    let target = tv
+        .index(req.target)
+        .ok_or_else(|| GenerateError::UnknownTask(req.target.to_string()))?;
     if req.max_stages < 2 {
         return Err(GenerateError::BadRequest(format!(
             "at most {} stage(s) leaves no room for a sub-task before the target (need at least 2)",
@@ -228,13 +247,17 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
         )));
     }
     if req.top == 0 {
-        return Err(GenerateError::BadRequest("asked for the top 0 chains".into()));
+        return Err(GenerateError::BadRequest(
+            "asked for the top 0 chains".into(),
+        ));
     }
     let metric = req.rules.metric;
     let mut rejected = Vec::new();
     let mut cands: Vec<(usize, f64)> = Vec::new();
     for name in &req.candidates {
-        let i = tv.index(name).ok_or_else(|| GenerateError::UnknownTask(name.clone()))?;
+        let i = tv
+            .index(name)
+            .ok_or_else(|| GenerateError::UnknownTask(name.clone()))?;
         if i == target || cands.iter().any(|(c, _)| *c == i) {
             continue;
         }
@@ -256,10 +279,19 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
             // It may still precede another candidate; note it only if it cannot close a chain.
             let arm = req.rules.arm_for(s_step);
             let why = match arm {
-                None => format!("no arm of rules `{}` holds similarity {s_step:.3}", req.rules.name),
-                Some(a) => format!("the arm `{}` gives no `after N episodes`", req.rules.arms[a].text),
+                None => format!(
+                    "no arm of rules `{}` holds similarity {s_step:.3}",
+                    req.rules.name
+                ),
+                Some(a) => format!(
+                    "the arm `{}` gives no `after N episodes`",
+                    req.rules.arms[a].text
+                ),
             };
-            rejected.push(Rejection { task: name.clone(), reason: format!("cannot be timed before {}: {why}", req.target) });
+            rejected.push(Rejection {
+                task: name.clone(),
+                reason: format!("cannot be timed before {}: {why}", req.target),
+            });
         }
         cands.push((i, s));
     }
@@ -286,9 +318,17 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
         search.extend(&mut path, 0, &mut steps);
     }
     if search.best.is_empty() {
-        return Err(GenerateError::NoChain { target: req.target.to_string(), reasons: rejected });
+        return Err(GenerateError::NoChain {
+            target: req.target.to_string(),
+            reasons: rejected,
+        });
     }
-    Ok(Generated { chains: search.best, chains_seen: search.seen, pruned: search.pruned, rejected })
+    Ok(Generated {
+        chains: search.best,
+        chains_seen: search.seen,
+        pruned: search.pruned,
+        rejected,
+    })
 }
 
 #[cfg(test)]
@@ -298,7 +338,10 @@ mod tests {
     use crate::num::Num;
 
     fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
-        Some(SimBound { value: Num::parse(v).unwrap(), inclusive })
+        Some(SimBound {
+            value: Num::parse(v).unwrap(),
+            inclusive,
+        })
     }
 
     pub(crate) fn paper_rules() -> RuleSet {
@@ -327,7 +370,9 @@ mod tests {
             (0..n).map(|i| format!("c{i}")).collect(),
             rows.iter().map(|r| r.0.to_string()).collect(),
             rows.iter().map(|r| r.1.to_vec()).collect(),
-            rows.iter().map(|r| r.1.iter().map(|&x| f64::from(x)).collect()).collect(),
+            rows.iter()
+                .map(|r| r.1.iter().map(|&x| f64::from(x)).collect())
+                .collect(),
         )
     }
 
@@ -353,8 +398,11 @@ mod tests {
     fn paper_chains_ranked_by_pretraining() {
         let rules = paper_rules();
         let g = generate(&paper(), &req(&rules, &["pick", "grasp"], 3)).unwrap();
-        let got: Vec<(Vec<String>, Vec<u32>, u64)> =
-            g.chains.iter().map(|c| (c.tasks.clone(), c.episodes.clone(), c.total)).collect();
+        let got: Vec<(Vec<String>, Vec<u32>, u64)> = g
+            .chains
+            .iter()
+            .map(|c| (c.tasks.clone(), c.episodes.clone(), c.total))
+            .collect();
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
         assert_eq!(
             got,
@@ -374,7 +422,11 @@ mod tests {
     fn a_chain_never_lowers_similarity_to_the_target() {
         let rules = paper_rules();
         // b is less similar to t than a, so only a→t, b→t and b→a→t are valid.
-        let tv = vectors(&[("a", &[1, 1, 1, 0]), ("b", &[1, 0, 0, 1]), ("stack", &[1, 1, 1, 1])]);
+        let tv = vectors(&[
+            ("a", &[1, 1, 1, 0]),
+            ("b", &[1, 0, 0, 1]),
+            ("stack", &[1, 1, 1, 1]),
+        ]);
         let g = generate(&tv, &req(&rules, &["a", "b"], 4)).unwrap();
         for c in &g.chains {
             assert!(c.to_target.windows(2).all(|w| w[0] < w[1]), "{:?}", c.tasks);
@@ -387,7 +439,11 @@ mod tests {
     fn ties_prefer_the_more_similar_last_step() {
         let rules = paper_rules();
         // x and y both fall in the low arm (60 episodes) but y is closer to the target.
-        let tv = vectors(&[("x", &[1, 0, 0, 0, 0, 1]), ("y", &[1, 0, 0, 0, 0, 0]), ("stack", &[1, 1, 1, 1, 1, 0])]);
+        let tv = vectors(&[
+            ("x", &[1, 0, 0, 0, 0, 1]),
+            ("y", &[1, 0, 0, 0, 0, 0]),
+            ("stack", &[1, 1, 1, 1, 1, 0]),
+        ]);
         let g = generate(&tv, &req(&rules, &["x", "y"], 2)).unwrap();
         assert_eq!(g.chains[0].tasks, ["y", "stack"]);
         assert_eq!(g.chains[0].total, g.chains[1].total);
@@ -400,9 +456,18 @@ mod tests {
         let err = generate(&tv, &req(&rules, &["clone", "stack"], 3)).unwrap_err();
         let text = err.to_string();
         assert!(text.contains("no valid chain ends in `stack`"), "{text}");
-        assert!(text.contains("clone → stack does not raise similarity"), "{text}");
-        assert!(matches!(generate(&tv, &req(&rules, &["nope"], 3)), Err(GenerateError::UnknownTask(_))));
-        assert!(matches!(generate(&tv, &req(&rules, &["clone"], 1)), Err(GenerateError::BadRequest(_))));
+        assert!(
+            text.contains("clone → stack does not raise similarity"),
+            "{text}"
+        );
+        assert!(matches!(
+            generate(&tv, &req(&rules, &["nope"], 3)),
+            Err(GenerateError::UnknownTask(_))
+        ));
+        assert!(matches!(
+            generate(&tv, &req(&rules, &["clone"], 1)),
+            Err(GenerateError::BadRequest(_))
+        ));
     }
 
     /// Exhaustive search over all orderings gives the same top chains as the pruned one.
@@ -416,24 +481,43 @@ mod tests {
         for t in 0..n {
             let mut p = vec![0u8; basis];
             for bit in p.iter_mut() {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 *bit = u8::from((seed >> 33) % 3 != 0);
             }
             p[0] = 1;
             rows.push((format!("t{t}"), p));
         }
         rows.push(("stack".into(), vec![1; basis]));
-        let refs: Vec<(&str, &[u8])> = rows.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+        let refs: Vec<(&str, &[u8])> = rows
+            .iter()
+            .map(|(n, p)| (n.as_str(), p.as_slice()))
+            .collect();
         let tv = vectors(&refs);
         let names: Vec<String> = (0..n).map(|t| format!("t{t}")).collect();
         let all = generate(
             &tv,
-            &GenerateRequest { target: "stack", candidates: names.clone(), rules: &rules, max_stages: 5, top: 100_000 },
+            &GenerateRequest {
+                target: "stack",
+                candidates: names.clone(),
+                rules: &rules,
+                max_stages: 5,
+                top: 100_000,
+            },
         )
         .unwrap();
-        let top3 =
-            generate(&tv, &GenerateRequest { target: "stack", candidates: names, rules: &rules, max_stages: 5, top: 3 })
-                .unwrap();
+        let top3 = generate(
+            &tv,
+            &GenerateRequest {
+                target: "stack",
+                candidates: names,
+                rules: &rules,
+                max_stages: 5,
+                top: 3,
+            },
+        )
+        .unwrap();
         assert_eq!(all.chains[..3], top3.chains[..]);
         assert!(top3.pruned > 0);
         // Brute force agrees on the number of valid chains.
@@ -443,7 +527,10 @@ mod tests {
             if mask.count_ones() > 4 {
                 continue;
             }
-            let mut s: Vec<f64> = (0..n).filter(|i| mask & (1 << i) != 0).map(|i| sims[i]).collect();
+            let mut s: Vec<f64> = (0..n)
+                .filter(|i| mask & (1 << i) != 0)
+                .map(|i| sims[i])
+                .collect();
             s.sort_by(f64::total_cmp);
             if s.windows(2).all(|w| w[0] < w[1]) && *s.last().unwrap() < 1.0 {
                 count += 1;

@@ -9,8 +9,8 @@ pub mod similarity;
 
 pub use generate::{generate, Chain, GenerateError, GenerateRequest, Generated, Rejection};
 pub use model::{
-    builtin_default, At, CurriculumSpec, GenerateSpec, LengthSpec, Named, ParamsSpec, RuleArm, RuleSet, SimBound, SimRange,
-    StageSpec,
+    builtin_default, At, CurriculumSpec, GenerateSpec, LengthSpec, Named, ParamsSpec, RuleArm,
+    RuleSet, SimBound, SimRange, StageSpec,
 };
 pub use schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 pub use similarity::{Metric, TaskVectors};

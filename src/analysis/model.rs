@@ -6,7 +6,9 @@
 //! hand.
 
 use crate::num::Num;
-use crate::plan::ir::{Cmp, EntCoef, Evaluation, Metric as StageMetric, Params, TargetEntropy, Transfer};
+use crate::plan::ir::{
+    Cmp, EntCoef, Evaluation, Metric as StageMetric, Params, TargetEntropy, Transfer,
+};
 
 use super::similarity::Metric;
 
@@ -22,7 +24,11 @@ pub struct At {
 impl At {
     /// A position known only by its line in the root file (hand-built models, tests).
     pub fn line(line: u32) -> At {
-        At { file: 0, line, span: (0, 0) }
+        At {
+            file: 0,
+            line,
+            span: (0, 0),
+        }
     }
 }
 
@@ -197,7 +203,14 @@ pub enum LengthSpec {
     Episodes { episodes: u32, at: At },
     /// `until METRIC CMP X over K episodes[, at most N episodes]`; without `at most` (only
     /// before the last stage) the cap comes from the rules.
-    Until { metric: StageMetric, cmp: Cmp, threshold: Num, window: u32, at_most: Option<u32>, at: At },
+    Until {
+        metric: StageMetric,
+        cmp: Cmp,
+        threshold: Num,
+        window: u32,
+        at_most: Option<u32>,
+        at: At,
+    },
 }
 
 impl LengthSpec {
@@ -249,14 +262,26 @@ mod tests {
     use super::*;
 
     fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
-        Some(SimBound { value: Num::parse(v).unwrap(), inclusive })
+        Some(SimBound {
+            value: Num::parse(v).unwrap(),
+            inclusive,
+        })
     }
 
     #[test]
     fn ranges_are_exact_at_bounds() {
-        let low = SimRange { lo: None, hi: bound("0.45", false) };
-        let mid = SimRange { lo: bound("0.45", true), hi: bound("0.65", false) };
-        let high = SimRange { lo: bound("0.65", true), hi: None };
+        let low = SimRange {
+            lo: None,
+            hi: bound("0.45", false),
+        };
+        let mid = SimRange {
+            lo: bound("0.45", true),
+            hi: bound("0.65", false),
+        };
+        let high = SimRange {
+            lo: bound("0.65", true),
+            hi: None,
+        };
         assert!(low.contains(0.0) && low.contains(0.4499) && !low.contains(0.45));
         assert!(mid.contains(0.45) && mid.contains(0.6499) && !mid.contains(0.65));
         assert!(high.contains(0.65) && high.contains(1.0));

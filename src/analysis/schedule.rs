@@ -73,7 +73,10 @@ impl<'a> ScheduleContext<'a> {
     }
 
     fn explicit(&self, at: At) -> Origin {
-        Origin::Explicit { line: at.line, file: self.file(at) }
+        Origin::Explicit {
+            line: at.line,
+            file: self.file(at),
+        }
     }
 
     fn derived(&self, set: &RuleSet, f: &Fired) -> Origin {
@@ -100,14 +103,21 @@ pub fn curriculum_metric(cur: &CurriculumSpec, rules: &[RuleSet]) -> Metric {
 }
 
 fn err(at: At, message: String, help: Option<&str>) -> ScheduleError {
-    ScheduleError { at, message, help: help.map(str::to_string) }
+    ScheduleError {
+        at,
+        message,
+        help: help.map(str::to_string),
+    }
 }
 
 /// Resolved params, the keys filled from the built-in default, and why.
 type ParamsChoice = (Params, Vec<String>, Origin);
 
 /// Run M over a curriculum: every stage resolved, or every problem found.
-pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<Stage>, Vec<ScheduleError>> {
+pub fn schedule(
+    cur: &CurriculumSpec,
+    cx: &ScheduleContext<'_>,
+) -> Result<Vec<Stage>, Vec<ScheduleError>> {
     let mut errors = Vec::new();
     let rules = match &cur.rules {
         None => None,
@@ -116,7 +126,10 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
             if found.is_none() {
                 errors.push(err(
                     r.at,
-                    format!("curriculum `{}` names rules `{}`, which are not declared", cur.name, r.name),
+                    format!(
+                        "curriculum `{}` names rules `{}`, which are not declared",
+                        cur.name, r.name
+                    ),
                     None,
                 ));
             }
@@ -135,7 +148,11 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
     for st in &cur.stages {
         match cx.vectors.index(&st.task) {
             Some(i) => indices.push(i),
-            None => errors.push(err(st.at, format!("stage names task `{}`, which is not declared", st.task), None)),
+            None => errors.push(err(
+                st.at,
+                format!("stage names task `{}`, which is not declared", st.task),
+                None,
+            )),
         }
     }
     if !errors.is_empty() {
@@ -152,9 +169,12 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
         };
         let s = cx.vectors.sim(metric, indices[i], indices[i + 1]);
         match set.arm_for(s) {
-            Some(arm) => {
-                fired.push(Some(Fired { arm, from: pair[0].task.clone(), to: pair[1].task.clone(), similarity: s }))
-            }
+            Some(arm) => fired.push(Some(Fired {
+                arm,
+                from: pair[0].task.clone(),
+                to: pair[1].task.clone(),
+                similarity: s,
+            })),
             None => {
                 // Only a hand-built rule set gets here: the checker rejects gaps.
                 let needed = !matches!(pair[0].length, Some(LengthSpec::Episodes { .. }))
@@ -175,21 +195,50 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
     }
 
     let default_params: Result<ParamsChoice, ScheduleError> = match &cur.default {
-        None => Ok((builtin_default(), Vec::new(), Origin::Default { line: None, file: None })),
+        None => Ok((
+            builtin_default(),
+            Vec::new(),
+            Origin::Default {
+                line: None,
+                file: None,
+            },
+        )),
         Some(d) => match cx.params_set(&d.name) {
             Some(p) => {
                 let (params, filled) = p.resolve();
-                Ok((params, filled, Origin::Default { line: Some(d.at.line), file: cx.file(d.at) }))
+                Ok((
+                    params,
+                    filled,
+                    Origin::Default {
+                        line: Some(d.at.line),
+                        file: cx.file(d.at),
+                    },
+                ))
             }
-            None => Err(err(d.at, format!("`default {}`: no params set `{}` is declared", d.name, d.name), None)),
+            None => Err(err(
+                d.at,
+                format!(
+                    "`default {}`: no params set `{}` is declared",
+                    d.name, d.name
+                ),
+                None,
+            )),
         },
     };
 
     let last = cur.stages.len() - 1;
     let mut stages = Vec::with_capacity(cur.stages.len());
     for (i, st) in cur.stages.iter().enumerate() {
-        let arm_out = if i < last { fired[i].as_ref().zip(rules) } else { None };
-        let arm_in = if i > 0 { fired[i - 1].as_ref().zip(rules) } else { None };
+        let arm_out = if i < last {
+            fired[i].as_ref().zip(rules)
+        } else {
+            None
+        };
+        let arm_in = if i > 0 {
+            fired[i - 1].as_ref().zip(rules)
+        } else {
+            None
+        };
         let mut provenance = Vec::with_capacity(2);
 
         // Length.
@@ -207,9 +256,21 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
         let transition = match (&st.length, arm_out) {
             (Some(LengthSpec::Episodes { episodes, at }), _) => {
                 provenance.push(prov("length", cx.explicit(*at), Vec::new()));
-                Some(Transition::Episodes { episodes: *episodes })
+                Some(Transition::Episodes {
+                    episodes: *episodes,
+                })
             }
-            (Some(LengthSpec::Until { metric, cmp, threshold, window, at_most, at }), arm) => {
+            (
+                Some(LengthSpec::Until {
+                    metric,
+                    cmp,
+                    threshold,
+                    window,
+                    at_most,
+                    at,
+                }),
+                arm,
+            ) => {
                 provenance.push(prov("length", cx.explicit(*at), Vec::new()));
                 let cap = match (at_most, arm) {
                     (Some(n), _) => Some(*n),
@@ -227,7 +288,10 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
                         if i == last || cur.rules.is_none() {
                             errors.push(err(
                                 *at,
-                                format!("stage `{}`: `until` needs `at most N episodes` here", st.task),
+                                format!(
+                                    "stage `{}`: `until` needs `at most N episodes` here",
+                                    st.task
+                                ),
                                 Some(if i == last {
                                     "the last stage has no later stage to derive a cap from"
                                 } else {
@@ -266,7 +330,10 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
                 } else if cur.rules.is_none() {
                     errors.push(err(
                         st.at,
-                        format!("stage `{}` has no length and curriculum `{}` names no rules", st.task, cur.name),
+                        format!(
+                            "stage `{}` has no length and curriculum `{}` names no rules",
+                            st.task, cur.name
+                        ),
                         Some("write `for N episodes` on the stage, or `rules R` in the curriculum"),
                     ));
                 } // else: unknown rules or no arm held, already reported.
@@ -282,7 +349,11 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
                     Some((params, filled, cx.explicit(w.at)))
                 }
                 None => {
-                    errors.push(err(w.at, format!("`with {}`: no params set `{}` is declared", w.name, w.name), None));
+                    errors.push(err(
+                        w.at,
+                        format!("`with {}`: no params set `{}` is declared", w.name, w.name),
+                        None,
+                    ));
                     None
                 }
             }
@@ -314,9 +385,15 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
             }
         };
 
-        let (Some(transition), Some((params, filled, params_origin))) = (transition, params) else { continue };
+        let (Some(transition), Some((params, filled, params_origin))) = (transition, params) else {
+            continue;
+        };
         let Some(steps) = (cx.episode_steps)(&st.task) else {
-            errors.push(err(st.at, format!("task `{}` has no episode length", st.task), None));
+            errors.push(err(
+                st.at,
+                format!("task `{}` has no episode length", st.task),
+                None,
+            ));
             continue;
         };
         let max_episodes = match &transition {
@@ -343,7 +420,11 @@ pub fn schedule(cur: &CurriculumSpec, cx: &ScheduleContext<'_>) -> Result<Vec<St
 }
 
 fn prov(field: &str, origin: Origin, filled: Vec<String>) -> Provenance {
-    Provenance { field: field.to_string(), origin, filled_from_default: filled }
+    Provenance {
+        field: field.to_string(),
+        origin,
+        filled_from_default: filled,
+    }
 }
 
 #[cfg(test)]
@@ -354,7 +435,10 @@ mod tests {
     use crate::plan::ir::{Cmp, Evaluation, Metric as StageMetric};
 
     fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
-        Some(SimBound { value: Num::parse(v).unwrap(), inclusive })
+        Some(SimBound {
+            value: Num::parse(v).unwrap(),
+            inclusive,
+        })
     }
 
     fn paper_rules() -> RuleSet {
@@ -371,7 +455,13 @@ mod tests {
             metric: Metric::Cosine,
             arms: vec![
                 arm(None, bound("0.45", false), Some(60), "lr_1e4", 2),
-                arm(bound("0.45", true), bound("0.65", false), Some(300), "lr_1e4", 3),
+                arm(
+                    bound("0.45", true),
+                    bound("0.65", false),
+                    Some(300),
+                    "lr_1e4",
+                    3,
+                ),
                 arm(bound("0.65", true), None, Some(1200), "lr_1e5", 4),
             ],
         }
@@ -398,7 +488,9 @@ mod tests {
             (0..8).map(|i| format!("c{i}")).collect(),
             rows.iter().map(|r| r.0.to_string()).collect(),
             rows.iter().map(|r| r.1.to_vec()).collect(),
-            rows.iter().map(|r| r.1.iter().map(|&x| f64::from(x)).collect()).collect(),
+            rows.iter()
+                .map(|r| r.1.iter().map(|&x| f64::from(x)).collect())
+                .collect(),
         )
     }
 
@@ -407,7 +499,10 @@ mod tests {
             task: task.into(),
             at: At::line(line),
             length,
-            params: with.map(|w| Named { name: w.into(), at: At::line(line) }),
+            params: with.map(|w| Named {
+                name: w.into(),
+                at: At::line(line),
+            }),
             transfer: None,
         }
     }
@@ -417,12 +512,21 @@ mod tests {
             name: "c".into(),
             doc: None,
             at: At::line(10),
-            rules: rules.then(|| Named { name: "paper".into(), at: At::line(11) }),
-            default: default.map(|d| Named { name: d.into(), at: At::line(12) }),
+            rules: rules.then(|| Named {
+                name: "paper".into(),
+                at: At::line(11),
+            }),
+            default: default.map(|d| Named {
+                name: d.into(),
+                at: At::line(12),
+            }),
             stages,
             transfer: None,
             seeds: vec![0],
-            evaluation: Evaluation { every_episodes: 0, episodes: 0 },
+            evaluation: Evaluation {
+                every_episodes: 0,
+                episodes: 0,
+            },
         }
     }
 
@@ -432,17 +536,33 @@ mod tests {
         let tv = vectors();
         let steps = |_: &str| Some(1666);
         let files = ["root.kcac".to_string()];
-        schedule(cur, &ScheduleContext { rules: &rules, params: &params, vectors: &tv, episode_steps: &steps, files: &files })
+        schedule(
+            cur,
+            &ScheduleContext {
+                rules: &rules,
+                params: &params,
+                vectors: &tv,
+                episode_steps: &steps,
+                files: &files,
+            },
+        )
     }
 
     fn episodes(n: u32) -> Option<LengthSpec> {
-        Some(LengthSpec::Episodes { episodes: n, at: At::line(20) })
+        Some(LengthSpec::Episodes {
+            episodes: n,
+            at: At::line(20),
+        })
     }
 
     #[test]
     fn derives_lengths_and_params_from_the_arms() {
         let cur = curriculum(
-            vec![stage("grasp", 13, None, None), stage("pick", 14, None, None), stage("stack", 15, episodes(2500), None)],
+            vec![
+                stage("grasp", 13, None, None),
+                stage("pick", 14, None, None),
+                stage("stack", 15, episodes(2500), None),
+            ],
             true,
             Some("lr_1e4"),
         );
@@ -452,31 +572,66 @@ mod tests {
         let names: Vec<&str> = st.iter().map(|s| s.params.name.as_str()).collect();
         assert_eq!(names, ["lr_1e4", "lr_1e4", "lr_1e5"]);
         assert_eq!(st[2].max_steps, 2500 * 1666);
-        assert_eq!(st[0].provenance[1].origin, Origin::Default { line: Some(12), file: None });
+        assert_eq!(
+            st[0].provenance[1].origin,
+            Origin::Default {
+                line: Some(12),
+                file: None
+            }
+        );
         match &st[2].provenance[1].origin {
-            Origin::Derived { from, to, similarity, line, .. } => {
+            Origin::Derived {
+                from,
+                to,
+                similarity,
+                line,
+                ..
+            } => {
                 assert_eq!((from.as_str(), to.as_str(), *line), ("pick", "stack", 4));
                 assert_eq!(format!("{similarity:.3}"), "0.816");
             }
             o => panic!("{o:?}"),
         }
-        assert!(st[2].provenance[1].filled_from_default.contains(&"tau".to_string()));
-        assert_eq!(st[2].provenance[0].origin, Origin::Explicit { line: 20, file: None });
+        assert!(st[2].provenance[1]
+            .filled_from_default
+            .contains(&"tau".to_string()));
+        assert_eq!(
+            st[2].provenance[0].origin,
+            Origin::Explicit {
+                line: 20,
+                file: None
+            }
+        );
     }
 
     #[test]
     fn explicit_values_win_and_the_builtin_default_starts() {
         let cur = curriculum(
-            vec![stage("grasp", 13, episodes(60), None), stage("stack", 15, episodes(100), Some("lr_1e4"))],
+            vec![
+                stage("grasp", 13, episodes(60), None),
+                stage("stack", 15, episodes(100), Some("lr_1e4")),
+            ],
             true,
             None,
         );
         let st = run(&cur).unwrap();
         assert_eq!(st[0].max_episodes, 60);
         assert_eq!(st[0].params, builtin_default());
-        assert_eq!(st[0].provenance[1].origin, Origin::Default { line: None, file: None });
+        assert_eq!(
+            st[0].provenance[1].origin,
+            Origin::Default {
+                line: None,
+                file: None
+            }
+        );
         assert_eq!(st[1].params.name, "lr_1e4");
-        assert_eq!(st[1].provenance[1].origin, Origin::Explicit { line: 15, file: None });
+        assert_eq!(
+            st[1].provenance[1].origin,
+            Origin::Explicit {
+                line: 15,
+                file: None
+            }
+        );
     }
 
     #[test]
@@ -491,12 +646,33 @@ mod tests {
                 at: At::line(30),
             })
         };
-        let cur = curriculum(vec![stage("pick", 13, until(None), None), stage("stack", 15, episodes(10), None)], true, None);
+        let cur = curriculum(
+            vec![
+                stage("pick", 13, until(None), None),
+                stage("stack", 15, episodes(10), None),
+            ],
+            true,
+            None,
+        );
         let st = run(&cur).unwrap();
         assert_eq!(st[0].max_episodes, 1200);
-        assert_eq!(st[0].provenance.iter().map(|p| p.field.as_str()).collect::<Vec<_>>(), ["length", "at_most", "params"]);
+        assert_eq!(
+            st[0]
+                .provenance
+                .iter()
+                .map(|p| p.field.as_str())
+                .collect::<Vec<_>>(),
+            ["length", "at_most", "params"]
+        );
         // Without rules the cap cannot be derived.
-        let bare = curriculum(vec![stage("pick", 13, until(None), None), stage("stack", 15, episodes(10), None)], false, None);
+        let bare = curriculum(
+            vec![
+                stage("pick", 13, until(None), None),
+                stage("stack", 15, episodes(10), None),
+            ],
+            false,
+            None,
+        );
         let e = run(&bare).unwrap_err();
         assert!(e[0].message.contains("needs `at most"), "{e:?}");
     }
@@ -504,7 +680,10 @@ mod tests {
     #[test]
     fn reports_every_problem() {
         let cur = curriculum(
-            vec![stage("grasp", 13, None, Some("nope")), stage("stack", 15, None, None)],
+            vec![
+                stage("grasp", 13, None, Some("nope")),
+                stage("stack", 15, None, None),
+            ],
             false,
             Some("missing"),
         );
@@ -516,6 +695,8 @@ mod tests {
         assert!(msgs[2].contains("last stage (`stack`) has no length"));
         assert!(msgs[3].contains("`default missing`"));
         let unknown = curriculum(vec![stage("ghost", 13, episodes(1), None)], false, None);
-        assert!(run(&unknown).unwrap_err()[0].message.contains("task `ghost`"));
+        assert!(run(&unknown).unwrap_err()[0]
+            .message
+            .contains("task `ghost`"));
     }
 }

@@ -54,14 +54,19 @@ fn branch_totals(items: &[RewardItem], component: &str) -> Option<Vec<f64>> {
     let mut totals = vec![0.0_f64];
     for item in items {
         let choices = match item {
-            RewardItem::Term { weight, component: c } => {
+            RewardItem::Term {
+                weight,
+                component: c,
+            } => {
                 if c == component {
                     vec![weight.value]
                 } else {
                     continue;
                 }
             }
-            RewardItem::Gate { then, otherwise, .. } => {
+            RewardItem::Gate {
+                then, otherwise, ..
+            } => {
                 let mut both = branch_totals(then, component)?;
                 both.extend(branch_totals(otherwise, component)?);
                 dedup_sorted(&mut both);
@@ -102,11 +107,16 @@ pub fn component_weight(items: &[RewardItem], component: &str) -> f64 {
 
 fn max_written_weight(items: &[RewardItem], component: &str) -> f64 {
     items.iter().fold(0.0_f64, |m, item| match item {
-        RewardItem::Term { weight, component: c } if c == component => m.max(weight.value.abs()),
+        RewardItem::Term {
+            weight,
+            component: c,
+        } if c == component => m.max(weight.value.abs()),
         RewardItem::Term { .. } => m,
-        RewardItem::Gate { then, otherwise, .. } => {
-            m.max(max_written_weight(then, component)).max(max_written_weight(otherwise, component))
-        }
+        RewardItem::Gate {
+            then, otherwise, ..
+        } => m
+            .max(max_written_weight(then, component))
+            .max(max_written_weight(otherwise, component)),
     })
 }
 
@@ -119,7 +129,9 @@ pub fn mentioned_components(items: &[RewardItem], out: &mut Vec<String>) {
                     out.push(component.clone());
                 }
             }
-            RewardItem::Gate { then, otherwise, .. } => {
+            RewardItem::Gate {
+                then, otherwise, ..
+            } => {
                 mentioned_components(then, out);
                 mentioned_components(otherwise, out);
             }
@@ -128,13 +140,20 @@ pub fn mentioned_components(items: &[RewardItem], out: &mut Vec<String>) {
 }
 
 /// The basis: the declared components (in declaration order) that some reward mentions.
-pub fn basis<'a>(declared: &[String], rewards: impl IntoIterator<Item = &'a [RewardItem]>) -> Vec<String> {
+pub fn basis<'a>(
+    declared: &[String],
+    rewards: impl IntoIterator<Item = &'a [RewardItem]>,
+) -> Vec<String> {
     let mut used = Vec::new();
     for reward in rewards {
         mentioned_components(reward, &mut used);
     }
     let used: std::collections::HashSet<&str> = used.iter().map(String::as_str).collect();
-    declared.iter().filter(|c| used.contains(c.as_str())).cloned().collect()
+    declared
+        .iter()
+        .filter(|c| used.contains(c.as_str()))
+        .cloned()
+        .collect()
 }
 
 /// |weight| per basis component (0 where absent).
@@ -144,7 +163,10 @@ pub fn weight_vector(items: &[RewardItem], basis: &[String]) -> Vec<f64> {
 
 /// The binary presence vector over `basis`.
 pub fn presence(items: &[RewardItem], basis: &[String]) -> Vec<u8> {
-    weight_vector(items, basis).into_iter().map(|w| u8::from(w != 0.0)).collect()
+    weight_vector(items, basis)
+        .into_iter()
+        .map(|w| u8::from(w != 0.0))
+        .collect()
 }
 
 /// Presence and weight vectors of a set of tasks over one basis, and the similarity of any
@@ -162,7 +184,10 @@ pub struct TaskVectors {
 
 impl TaskVectors {
     /// `tasks`: (name, reward) in declaration order.
-    pub fn new<'a>(basis: Vec<String>, tasks: impl IntoIterator<Item = (&'a str, &'a [RewardItem])>) -> TaskVectors {
+    pub fn new<'a>(
+        basis: Vec<String>,
+        tasks: impl IntoIterator<Item = (&'a str, &'a [RewardItem])>,
+    ) -> TaskVectors {
         let words = basis.len().div_ceil(64);
         let mut tv = TaskVectors {
             basis,
@@ -182,7 +207,12 @@ impl TaskVectors {
     }
 
     /// From vectors already computed (e.g. read from a plan).
-    pub fn from_vectors(basis: Vec<String>, tasks: Vec<String>, presence: Vec<Vec<u8>>, weights: Vec<Vec<f64>>) -> TaskVectors {
+    pub fn from_vectors(
+        basis: Vec<String>,
+        tasks: Vec<String>,
+        presence: Vec<Vec<u8>>,
+        weights: Vec<Vec<f64>>,
+    ) -> TaskVectors {
         let words = basis.len().div_ceil(64);
         let mut tv = TaskVectors {
             basis,
@@ -207,7 +237,8 @@ impl TaskVectors {
             }
         }
         self.counts.push(bits.iter().map(|w| w.count_ones()).sum());
-        self.norms.push(weights.iter().map(|w| w * w).sum::<f64>().sqrt());
+        self.norms
+            .push(weights.iter().map(|w| w * w).sum::<f64>().sqrt());
         self.bits.push(bits);
         self.tasks.push(name);
         self.presence.push(presence);
@@ -229,7 +260,11 @@ impl TaskVectors {
     /// Similarity of tasks `a` and `b` (indices). A task without any present component has
     /// similarity 0 with everything, itself included.
     pub fn sim(&self, metric: Metric, a: usize, b: usize) -> f64 {
-        let shared: u32 = self.bits[a].iter().zip(&self.bits[b]).map(|(x, y)| (x & y).count_ones()).sum();
+        let shared: u32 = self.bits[a]
+            .iter()
+            .zip(&self.bits[b])
+            .map(|(x, y)| (x & y).count_ones())
+            .sum();
         let (na, nb) = (self.counts[a], self.counts[b]);
         match metric {
             Metric::Cosine => {
@@ -285,11 +320,20 @@ mod tests {
     use crate::reward::Expr;
 
     fn term(w: &str, c: &str) -> RewardItem {
-        RewardItem::Term { weight: Num::parse(w).unwrap(), component: c.into() }
+        RewardItem::Term {
+            weight: Num::parse(w).unwrap(),
+            component: c.into(),
+        }
     }
 
     fn gate(then: Vec<RewardItem>, otherwise: Vec<RewardItem>) -> RewardItem {
-        RewardItem::Gate { when: Expr::Num { value: Num::parse("1").unwrap() }, then, otherwise }
+        RewardItem::Gate {
+            when: Expr::Num {
+                value: Num::parse("1").unwrap(),
+            },
+            then,
+            otherwise,
+        }
     }
 
     fn names(v: &[&str]) -> Vec<String> {
@@ -298,9 +342,21 @@ mod tests {
 
     /// The paper's three tasks over Eq. (6)'s basis.
     fn paper() -> TaskVectors {
-        let declared = names(&["end", "move", "vert", "goal1", "goal2", "dist", "hori", "vel"]);
-        let grasp = vec![term("-750", "end"), term("-250", "move"), term("0.5", "goal1"), term("1", "dist")];
-        let pick = vec![term("-750", "end"), term("-250", "vert"), term("0.5", "goal1"), term("1", "goal2")];
+        let declared = names(&[
+            "end", "move", "vert", "goal1", "goal2", "dist", "hori", "vel",
+        ]);
+        let grasp = vec![
+            term("-750", "end"),
+            term("-250", "move"),
+            term("0.5", "goal1"),
+            term("1", "dist"),
+        ];
+        let pick = vec![
+            term("-750", "end"),
+            term("-250", "vert"),
+            term("0.5", "goal1"),
+            term("1", "goal2"),
+        ];
         let stack = vec![
             term("-750", "end"),
             term("-250", "vert"),
@@ -311,7 +367,12 @@ mod tests {
         ];
         let rewards = [grasp, pick, stack];
         let b = basis(&declared, rewards.iter().map(Vec::as_slice));
-        TaskVectors::new(b, ["grasp", "pick", "stack"].into_iter().zip(rewards.iter().map(Vec::as_slice)))
+        TaskVectors::new(
+            b,
+            ["grasp", "pick", "stack"]
+                .into_iter()
+                .zip(rewards.iter().map(Vec::as_slice)),
+        )
     }
 
     #[test]
@@ -339,7 +400,12 @@ mod tests {
             let a: Vec<u8> = (0..n).map(|i| u8::from(i < 20)).collect();
             let b: Vec<u8> = (0..n).map(|i| u8::from(i >= 20 - shared)).collect();
             let w = |p: &Vec<u8>| p.iter().map(|x| f64::from(*x)).collect();
-            let tv = TaskVectors::from_vectors(basis, names(&["a", "b"]), vec![a.clone(), b.clone()], vec![w(&a), w(&b)]);
+            let tv = TaskVectors::from_vectors(
+                basis,
+                names(&["a", "b"]),
+                vec![a.clone(), b.clone()],
+                vec![w(&a), w(&b)],
+            );
             assert_eq!(tv.sim(Metric::Cosine, 0, 1), want);
         }
     }
@@ -368,7 +434,10 @@ mod tests {
         let declared = names(&["z", "unused", "a", "m"]);
         let r1 = vec![term("1", "m"), term("1", "z")];
         let r2 = vec![gate(vec![term("1", "a")], vec![])];
-        assert_eq!(basis(&declared, [r1.as_slice(), r2.as_slice()]), names(&["z", "a", "m"]));
+        assert_eq!(
+            basis(&declared, [r1.as_slice(), r2.as_slice()]),
+            names(&["z", "a", "m"])
+        );
     }
 
     #[test]

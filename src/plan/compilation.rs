@@ -5,7 +5,9 @@
 //! also build or extend one directly. Everything from here on is deterministic: the same
 //! compilation always gives the same plan, byte for byte.
 
-use super::ir::{Component, Evaluation, Placement, Plan, Scene, Similarity, Source, Success, Task, PLAN_VERSION};
+use super::ir::{
+    Component, Evaluation, Placement, Plan, Scene, Similarity, Source, Success, Task, PLAN_VERSION,
+};
 use crate::analysis::model::{At, CurriculumSpec, GenerateSpec, ParamsSpec, RuleSet};
 use crate::analysis::schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 use crate::analysis::similarity::{self, Metric, TaskVectors};
@@ -63,7 +65,11 @@ pub fn benchmark_scene() -> Scene {
 }
 
 pub fn scene(physics_hz: u32, skip_frame: u32) -> Scene {
-    Scene { physics_hz, skip_frame, control_dt: f64::from(skip_frame) / f64::from(physics_hz) }
+    Scene {
+        physics_hz,
+        skip_frame,
+        control_dt: f64::from(skip_frame) / f64::from(physics_hz),
+    }
 }
 
 /// Control steps in an episode of `seconds`: int(seconds / dt) as the benchmark computes it
@@ -83,13 +89,23 @@ pub fn seconds_to_steps(seconds: f64, scene: &Scene) -> u64 {
 #[derive(Debug, Clone, PartialEq)]
 pub enum BuildError {
     /// A curriculum was named that the compilation lacks.
-    UnknownCurriculum { name: String, available: Vec<String> },
+    UnknownCurriculum {
+        name: String,
+        available: Vec<String>,
+    },
     /// `None` was passed but there are several curricula.
     AmbiguousCurriculum { available: Vec<String> },
     /// M could not schedule the curriculum.
-    Schedule { curriculum: String, errors: Vec<ScheduleError> },
+    Schedule {
+        curriculum: String,
+        errors: Vec<ScheduleError>,
+    },
     /// A task's episode length is not a positive number of control steps.
-    Episode { task: String, at: At, message: String },
+    Episode {
+        task: String,
+        at: At,
+        message: String,
+    },
 }
 
 impl std::fmt::Display for BuildError {
@@ -104,7 +120,12 @@ impl std::fmt::Display for BuildError {
                 }
             }
             BuildError::AmbiguousCurriculum { available } => {
-                write!(f, "the file declares {} curricula ({}); pick one with --curriculum NAME", available.len(), available.join(", "))
+                write!(
+                    f,
+                    "the file declares {} curricula ({}); pick one with --curriculum NAME",
+                    available.len(),
+                    available.join(", ")
+                )
             }
             BuildError::Schedule { curriculum, errors } => {
                 write!(f, "curriculum `{curriculum}` cannot be scheduled:")?;
@@ -113,7 +134,9 @@ impl std::fmt::Display for BuildError {
                 }
                 Ok(())
             }
-            BuildError::Episode { task, at, message } => write!(f, "line {}: task `{task}`: {message}", at.line),
+            BuildError::Episode { task, at, message } => {
+                write!(f, "line {}: task `{task}`: {message}", at.line)
+            }
         }
     }
 }
@@ -128,7 +151,12 @@ impl Compilation {
     }
 
     pub fn vectors(&self) -> TaskVectors {
-        TaskVectors::new(self.basis(), self.tasks.iter().map(|t| (t.name.as_str(), t.reward.as_slice())))
+        TaskVectors::new(
+            self.basis(),
+            self.tasks
+                .iter()
+                .map(|t| (t.name.as_str(), t.reward.as_slice())),
+        )
     }
 
     pub fn task(&self, name: &str) -> Option<&TaskDecl> {
@@ -145,12 +173,19 @@ impl Compilation {
 
     /// Control steps per episode of a task.
     pub fn episode_steps(&self, task: &TaskDecl) -> Result<u32, BuildError> {
-        let bad = |message: String| BuildError::Episode { task: task.name.clone(), at: task.at, message };
+        let bad = |message: String| BuildError::Episode {
+            task: task.name.clone(),
+            at: task.at,
+            message,
+        };
         let steps = match &task.episode {
             EpisodeLength::Steps(n) => u64::from(*n),
             EpisodeLength::Seconds(s) => {
                 if !(s.value > 0.0) {
-                    return Err(bad(format!("episode {} s is not a positive duration", s.text)));
+                    return Err(bad(format!(
+                        "episode {} s is not a positive duration",
+                        s.text
+                    )));
                 }
                 seconds_to_steps(s.value, &self.scene)
             }
@@ -161,20 +196,29 @@ impl Compilation {
                 self.scene.control_dt
             )));
         }
-        u32::try_from(steps).map_err(|_| bad(format!("{steps} control steps per episode is too many")))
+        u32::try_from(steps)
+            .map_err(|_| bad(format!("{steps} control steps per episode is too many")))
     }
 
     /// Pick the curriculum a plan is for: by name, or the only one. `Ok(None)` when the
     /// compilation has none and none was asked for.
     pub fn select(&self, curriculum: Option<&str>) -> Result<Option<&CurriculumSpec>, BuildError> {
         match curriculum {
-            Some(name) => self.curricula.iter().find(|c| c.name == name).map(Some).ok_or_else(|| {
-                BuildError::UnknownCurriculum { name: name.to_string(), available: self.curriculum_names() }
-            }),
+            Some(name) => self
+                .curricula
+                .iter()
+                .find(|c| c.name == name)
+                .map(Some)
+                .ok_or_else(|| BuildError::UnknownCurriculum {
+                    name: name.to_string(),
+                    available: self.curriculum_names(),
+                }),
             None => match self.curricula.len() {
                 0 => Ok(None),
                 1 => Ok(Some(&self.curricula[0])),
-                _ => Err(BuildError::AmbiguousCurriculum { available: self.curriculum_names() }),
+                _ => Err(BuildError::AmbiguousCurriculum {
+                    available: self.curriculum_names(),
+                }),
             },
         }
     }
@@ -183,13 +227,20 @@ impl Compilation {
     /// with every task and no stages.
     pub fn plan(&self, curriculum: Option<&str>) -> Result<Plan, BuildError> {
         let cur = self.select(curriculum)?;
-        let metric = cur.map(|c| curriculum_metric(c, &self.rules)).unwrap_or(Metric::Cosine);
+        let metric = cur
+            .map(|c| curriculum_metric(c, &self.rules))
+            .unwrap_or(Metric::Cosine);
         self.plan_for(cur, metric)
     }
 
     fn plan_for(&self, cur: Option<&CurriculumSpec>, metric: Metric) -> Result<Plan, BuildError> {
         let basis = self.basis();
-        let vectors = TaskVectors::new(basis.clone(), self.tasks.iter().map(|t| (t.name.as_str(), t.reward.as_slice())));
+        let vectors = TaskVectors::new(
+            basis.clone(),
+            self.tasks
+                .iter()
+                .map(|t| (t.name.as_str(), t.reward.as_slice())),
+        );
         let mut steps = Vec::with_capacity(self.tasks.len());
         for t in &self.tasks {
             steps.push(self.episode_steps(t)?);
@@ -197,8 +248,16 @@ impl Compilation {
         let components = basis
             .iter()
             .map(|name| {
-                let c = self.components.iter().find(|c| &c.name == name).expect("the basis only holds declared components");
-                Component { name: c.name.clone(), doc: c.doc.clone(), expr: c.expr.clone() }
+                let c = self
+                    .components
+                    .iter()
+                    .find(|c| &c.name == name)
+                    .expect("the basis only holds declared components");
+                Component {
+                    name: c.name.clone(),
+                    doc: c.doc.clone(),
+                    expr: c.expr.clone(),
+                }
             })
             .collect();
         let tasks = self
@@ -217,12 +276,29 @@ impl Compilation {
                 episode_steps: *steps,
             })
             .collect();
-        let similarity =
-            Similarity { metric: metric.name().to_string(), tasks: vectors.tasks.clone(), matrix: vectors.matrix(metric) };
+        let similarity = Similarity {
+            metric: metric.name().to_string(),
+            tasks: vectors.tasks.clone(),
+            matrix: vectors.matrix(metric),
+        };
         let (stages, name, doc, seeds, evaluation) = match cur {
-            None => (Vec::new(), String::new(), None, Vec::new(), Evaluation { every_episodes: 0, episodes: 0 }),
+            None => (
+                Vec::new(),
+                String::new(),
+                None,
+                Vec::new(),
+                Evaluation {
+                    every_episodes: 0,
+                    episodes: 0,
+                },
+            ),
             Some(c) => {
-                let lookup = |task: &str| self.tasks.iter().position(|t| t.name == task).map(|i| steps[i]);
+                let lookup = |task: &str| {
+                    self.tasks
+                        .iter()
+                        .position(|t| t.name == task)
+                        .map(|i| steps[i])
+                };
                 let cx = ScheduleContext {
                     rules: &self.rules,
                     params: &self.params,
@@ -230,14 +306,25 @@ impl Compilation {
                     episode_steps: &lookup,
                     files: &self.files,
                 };
-                let stages = schedule(c, &cx)
-                    .map_err(|errors| BuildError::Schedule { curriculum: c.name.clone(), errors })?;
-                (stages, c.name.clone(), c.doc.clone(), c.seeds.clone(), c.evaluation.clone())
+                let stages = schedule(c, &cx).map_err(|errors| BuildError::Schedule {
+                    curriculum: c.name.clone(),
+                    errors,
+                })?;
+                (
+                    stages,
+                    c.name.clone(),
+                    c.doc.clone(),
+                    c.seeds.clone(),
+                    c.evaluation.clone(),
+                )
             }
         };
         Ok(Plan {
             kcac_plan: PLAN_VERSION,
-            source: Source { file: self.file.clone(), sha256: self.sha256.clone() },
+            source: Source {
+                file: self.file.clone(),
+                sha256: self.sha256.clone(),
+            },
             curriculum: name,
             doc,
             scene: self.scene.clone(),
@@ -254,7 +341,11 @@ impl Compilation {
 
 /// Blocks first, then goals, each in the order written (the order the runner applies them).
 pub fn ordered_placements(placements: &[Placement]) -> Vec<Placement> {
-    let mut out: Vec<Placement> = placements.iter().filter(|p| p.entity.is_block()).cloned().collect();
+    let mut out: Vec<Placement> = placements
+        .iter()
+        .filter(|p| p.entity.is_block())
+        .cloned()
+        .collect();
     out.extend(placements.iter().filter(|p| !p.entity.is_block()).cloned());
     out
 }

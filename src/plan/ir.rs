@@ -153,7 +153,13 @@ pub enum Transition {
     Episodes { episodes: u32 },
     /// When the mean of `metric` over the last `window` episodes satisfies `cmp threshold`
     /// (never before `window` episodes), or after `at_most` episodes.
-    Metric { metric: Metric, cmp: Cmp, threshold: Num, window: u32, at_most: u32 },
+    Metric {
+        metric: Metric,
+        cmp: Cmp,
+        threshold: Num,
+        window: u32,
+        at_most: u32,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -197,9 +203,13 @@ pub struct Params {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
 pub enum EntCoef {
-    Fixed { value: Num },
+    Fixed {
+        value: Num,
+    },
     /// Learned, starting from `init`.
-    Auto { init: Num },
+    Auto {
+        init: Num,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -207,7 +217,9 @@ pub enum EntCoef {
 pub enum TargetEntropy {
     /// −dim(action).
     Auto,
-    Value { value: Num },
+    Value {
+        value: Num,
+    },
 }
 
 /// What crosses a stage boundary. The default: weights only (fresh optimizer moments, the
@@ -227,7 +239,12 @@ pub struct Transfer {
 
 impl Default for Transfer {
     fn default() -> Self {
-        Transfer { weights: true, alpha: false, optimizer: false, buffer: false }
+        Transfer {
+            weights: true,
+            alpha: false,
+            optimizer: false,
+            buffer: false,
+        }
     }
 }
 

@@ -76,7 +76,10 @@ pub fn offset_of(text: &str, line: usize, column: usize) -> usize {
         }
     }
     let rest = &text[start..];
-    let col_bytes = rest.char_indices().nth(column.saturating_sub(1)).map_or(rest.len(), |(i, _)| i);
+    let col_bytes = rest
+        .char_indices()
+        .nth(column.saturating_sub(1))
+        .map_or(rest.len(), |(i, _)| i);
     start + col_bytes
 }
 
@@ -175,7 +178,12 @@ impl Scanner<'_> {
                 self.string();
             }
             _ => {
-                while self.i < self.b.len() && !matches!(self.b[self.i], b',' | b'}' | b']' | b' ' | b'\t' | b'\n' | b'\r') {
+                while self.i < self.b.len()
+                    && !matches!(
+                        self.b[self.i],
+                        b',' | b'}' | b']' | b' ' | b'\t' | b'\n' | b'\r'
+                    )
+                {
                     self.i += 1;
                 }
             }
@@ -208,7 +216,10 @@ pub fn path_at(text: &str, offset: usize) -> JsonPath {
     }
     impl Visit for Innermost {
         fn value(&mut self, path: &[Seg], start: usize, end: usize) -> bool {
-            if start <= self.offset && self.offset <= end && (path.len() > self.best.len() || self.best.is_empty()) {
+            if start <= self.offset
+                && self.offset <= end
+                && (path.len() > self.best.len() || self.best.is_empty())
+            {
                 self.best = path.to_vec();
             }
             false
@@ -217,8 +228,15 @@ pub fn path_at(text: &str, offset: usize) -> JsonPath {
             start > self.offset
         }
     }
-    let mut v = Innermost { offset, best: Vec::new() };
-    let mut s = Scanner { b: text.as_bytes(), i: 0, path: Vec::new() };
+    let mut v = Innermost {
+        offset,
+        best: Vec::new(),
+    };
+    let mut s = Scanner {
+        b: text.as_bytes(),
+        i: 0,
+        path: Vec::new(),
+    };
     s.value(&mut v);
     JsonPath(v.best)
 }
@@ -241,8 +259,15 @@ pub fn locate(text: &str, path: &JsonPath) -> Option<usize> {
             false
         }
     }
-    let mut v = Find { want: &path.0, found: None };
-    let mut s = Scanner { b: text.as_bytes(), i: 0, path: Vec::new() };
+    let mut v = Find {
+        want: &path.0,
+        found: None,
+    };
+    let mut s = Scanner {
+        b: text.as_bytes(),
+        i: 0,
+        path: Vec::new(),
+    };
     s.value(&mut v);
     v.found
 }

@@ -78,7 +78,14 @@ pub fn parse_plan(text: &str, file: &Path) -> Result<Plan, PlanLoadError> {
             }
             None => (None, None),
         };
-        PlanLoadError { file: file.to_path_buf(), kind, json_path: json_path.map(|p| p.to_string()), line, column, message }
+        PlanLoadError {
+            file: file.to_path_buf(),
+            kind,
+            json_path: json_path.map(|p| p.to_string()),
+            line,
+            column,
+            message,
+        }
     };
 
     // 1. Syntax and version, before the schema: a newer plan should say "upgrade", not
@@ -95,8 +102,12 @@ pub fn parse_plan(text: &str, file: &Path) -> Result<Plan, PlanLoadError> {
                 serde_json::error::Category::Eof => {
                     "the plan ends early (truncated?): expected more JSON".to_string()
                 }
-                serde_json::error::Category::Syntax => format!("not valid JSON: {}", strip_position(&e)),
-                _ => "not a kcac plan: expected a JSON object with a `kcac_plan` version".to_string(),
+                serde_json::error::Category::Syntax => {
+                    format!("not valid JSON: {}", strip_position(&e))
+                }
+                _ => {
+                    "not a kcac plan: expected a JSON object with a `kcac_plan` version".to_string()
+                }
             };
             return Err(err(PlanLoadErrorKind::Syntax, None, Some(offset), message));
         }
@@ -137,13 +148,32 @@ pub fn parse_plan(text: &str, file: &Path) -> Result<Plan, PlanLoadError> {
     let plan: Plan = serde_json::from_str(text).map_err(|e| {
         let offset = json_pos::offset_of(text, e.line(), e.column());
         let path = json_pos::path_at(text, offset);
-        err(PlanLoadErrorKind::Schema, Some(path), Some(offset), strip_position(&e))
+        err(
+            PlanLoadErrorKind::Schema,
+            Some(path),
+            Some(offset),
+            strip_position(&e),
+        )
     })?;
 
     // 3. Consistency.
-    if let Some(issue) = validate(&plan).into_iter().next() {
+    let issues = validate(&plan);
+    if let Some(issue) = issues.first() {
         let at = json_pos::locate(text, &issue.path);
-        return Err(err(PlanLoadErrorKind::Inconsistent, Some(issue.path), at, issue.message));
+        let mut message = issue.message.clone();
+        if issues.len() > 1 {
+            let more = issues.len() - 1;
+            message.push_str(&format!(
+                " (and {more} more problem{})",
+                if more == 1 { "" } else { "s" }
+            ));
+        }
+        return Err(err(
+            PlanLoadErrorKind::Inconsistent,
+            Some(issue.path.clone()),
+            at,
+            message,
+        ));
     }
     Ok(plan)
 }
@@ -185,20 +215,29 @@ fn arity(b: Builtin) -> usize {
 
 impl Validator {
     fn bad(&mut self, path: JsonPath, message: impl Into<String>) {
-        self.issues.push(Issue { path, message: message.into() });
+        self.issues.push(Issue {
+            path,
+            message: message.into(),
+        });
     }
 
     fn plan(&mut self, plan: &Plan) {
         let root = JsonPath::root();
         let scene = &plan.scene;
         if scene.physics_hz == 0 || scene.skip_frame == 0 {
-            self.bad(root.key("scene"), "physics_hz and skip_frame must be positive");
+            self.bad(
+                root.key("scene"),
+                "physics_hz and skip_frame must be positive",
+            );
         } else {
             let dt = f64::from(scene.skip_frame) / f64::from(scene.physics_hz);
             if (scene.control_dt - dt).abs() > 1e-12 {
                 self.bad(
                     root.key("scene").key("control_dt"),
-                    format!("control_dt {} is not skip_frame / physics_hz = {dt}", scene.control_dt),
+                    format!(
+                        "control_dt {} is not skip_frame / physics_hz = {dt}",
+                        scene.control_dt
+                    ),
                 );
             }
         }
@@ -207,19 +246,32 @@ impl Validator {
         let mut seen = HashSet::new();
         for (i, name) in plan.basis.iter().enumerate() {
             if !seen.insert(name.as_str()) {
-                self.bad(root.key("basis").index(i), format!("component `{name}` is listed twice in the basis"));
+                self.bad(
+                    root.key("basis").index(i),
+                    format!("component `{name}` is listed twice in the basis"),
+                );
             }
         }
         if plan.components.len() != plan.basis.len() {
             self.bad(
                 root.key("components"),
-                format!("{} components for a basis of {}", plan.components.len(), plan.basis.len()),
+                format!(
+                    "{} components for a basis of {}",
+                    plan.components.len(),
+                    plan.basis.len()
+                ),
             );
         }
         for (i, (c, b)) in plan.components.iter().zip(&plan.basis).enumerate() {
             let p = root.key("components").index(i);
             if &c.name != b {
-                self.bad(p.key("name"), format!("component `{}` where the basis has `{b}` (same order expected)", c.name));
+                self.bad(
+                    p.key("name"),
+                    format!(
+                        "component `{}` where the basis has `{b}` (same order expected)",
+                        c.name
+                    ),
+                );
             }
             self.expr(&c.expr, p.key("expr"));
         }
@@ -232,16 +284,25 @@ impl Validator {
             if !task_names.insert(t.name.as_str()) {
                 self.bad(p.key("name"), format!("task `{}` is defined twice", t.name));
             }
+            // The reward first: an unknown component also upsets the presence vector.
+            self.reward(&t.reward, p.key("reward"), &basis);
             if t.presence.len() != plan.basis.len() {
                 self.bad(
                     p.key("presence"),
-                    format!("presence has {} entries; the basis has {}", t.presence.len(), plan.basis.len()),
+                    format!(
+                        "presence has {} entries; the basis has {}",
+                        t.presence.len(),
+                        plan.basis.len()
+                    ),
                 );
             } else {
                 let want = similarity::presence(&t.reward, &plan.basis);
                 for (j, (&got, &w)) in t.presence.iter().zip(&want).enumerate() {
                     if got > 1 {
-                        self.bad(p.key("presence").index(j), format!("presence entries are 0 or 1, found {got}"));
+                        self.bad(
+                            p.key("presence").index(j),
+                            format!("presence entries are 0 or 1, found {got}"),
+                        );
                     } else if got != w {
                         self.bad(
                             p.key("presence").index(j),
@@ -254,11 +315,16 @@ impl Validator {
                     }
                 }
             }
-            self.reward(&t.reward, p.key("reward"), &basis);
             for (j, pl) in t.placements.iter().enumerate() {
                 let pp = p.key("placements").index(j);
                 if !(pl.entity.is_block() || pl.entity.is_goal()) {
-                    self.bad(pp.key("entity"), format!("only blocks and goals can be placed, not `{}`", pl.entity.name()));
+                    self.bad(
+                        pp.key("entity"),
+                        format!(
+                            "only blocks and goals can be placed, not `{}`",
+                            pl.entity.name()
+                        ),
+                    );
                 }
                 if let Some(j) = &pl.jitter_xy {
                     if j.value < 0.0 {
@@ -269,10 +335,16 @@ impl Validator {
             }
             self.expr(&t.success.expr, p.key("success").key("expr"));
             if !(t.reward_scale.is_finite()) {
-                self.bad(p.key("reward_scale"), "reward_scale must be a finite number");
+                self.bad(
+                    p.key("reward_scale"),
+                    "reward_scale must be a finite number",
+                );
             }
             if t.episode_steps == 0 {
-                self.bad(p.key("episode_steps"), "an episode needs at least one control step");
+                self.bad(
+                    p.key("episode_steps"),
+                    "an episode needs at least one control step",
+                );
             }
         }
 
@@ -283,15 +355,29 @@ impl Validator {
             let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
             self.bad(
                 sp.key("metric"),
-                format!("unknown metric `{}` (known: {})", plan.similarity.metric, names.join(", ")),
+                format!(
+                    "unknown metric `{}` (known: {})",
+                    plan.similarity.metric,
+                    names.join(", ")
+                ),
             );
         }
         let names: Vec<&str> = plan.tasks.iter().map(|t| t.name.as_str()).collect();
-        if plan.similarity.tasks.iter().map(String::as_str).ne(names.iter().copied()) {
-            self.bad(sp.key("tasks"), "similarity.tasks must list the plan's tasks in order");
+        if plan
+            .similarity
+            .tasks
+            .iter()
+            .map(String::as_str)
+            .ne(names.iter().copied())
+        {
+            self.bad(
+                sp.key("tasks"),
+                "similarity.tasks must list the plan's tasks in order",
+            );
         }
         let n = plan.similarity.tasks.len();
-        let square = plan.similarity.matrix.len() == n && plan.similarity.matrix.iter().all(|r| r.len() == n);
+        let square = plan.similarity.matrix.len() == n
+            && plan.similarity.matrix.iter().all(|r| r.len() == n);
         if !square {
             let (bad_row, len) = plan
                 .similarity
@@ -314,12 +400,20 @@ impl Validator {
                     ),
                 ),
             }
-        } else if let (Some(metric), true) = (metric, plan.similarity.tasks.len() == plan.tasks.len()) {
+        } else if let (Some(metric), true) =
+            (metric, plan.similarity.tasks.len() == plan.tasks.len())
+        {
             let tv = TaskVectors::from_vectors(
                 plan.basis.clone(),
                 names.iter().map(|s| s.to_string()).collect(),
-                plan.tasks.iter().map(|t| similarity::presence(&t.reward, &plan.basis)).collect(),
-                plan.tasks.iter().map(|t| similarity::weight_vector(&t.reward, &plan.basis)).collect(),
+                plan.tasks
+                    .iter()
+                    .map(|t| similarity::presence(&t.reward, &plan.basis))
+                    .collect(),
+                plan.tasks
+                    .iter()
+                    .map(|t| similarity::weight_vector(&t.reward, &plan.basis))
+                    .collect(),
             );
             'rows: for i in 0..n {
                 for j in 0..n {
@@ -344,22 +438,36 @@ impl Validator {
             let p = root.key("stages").index(i);
             let task = plan.tasks.iter().find(|t| t.name == st.task);
             if task.is_none() {
-                self.bad(p.key("task"), format!("stage {i} names task `{}`, which the plan does not define", st.task));
+                self.bad(
+                    p.key("task"),
+                    format!(
+                        "stage {i} names task `{}`, which the plan does not define",
+                        st.task
+                    ),
+                );
             }
             match &st.transition {
                 Transition::Episodes { episodes } => {
                     if *episodes != st.max_episodes {
                         self.bad(
                             p.key("max_episodes"),
-                            format!("max_episodes {} differs from the transition's {episodes} episodes", st.max_episodes),
+                            format!(
+                                "max_episodes {} differs from the transition's {episodes} episodes",
+                                st.max_episodes
+                            ),
                         );
                     }
                 }
-                Transition::Metric { window, at_most, .. } => {
+                Transition::Metric {
+                    window, at_most, ..
+                } => {
                     if *at_most != st.max_episodes {
                         self.bad(
                             p.key("max_episodes"),
-                            format!("max_episodes {} differs from the transition's at_most {at_most}", st.max_episodes),
+                            format!(
+                                "max_episodes {} differs from the transition's at_most {at_most}",
+                                st.max_episodes
+                            ),
                         );
                     }
                     if *window == 0 || window > at_most {
@@ -389,16 +497,28 @@ impl Validator {
             for (j, pr) in st.provenance.iter().enumerate() {
                 let pp = p.key("provenance").index(j);
                 if !matches!(pr.field.as_str(), "length" | "params" | "at_most") {
-                    self.bad(pp.key("field"), format!("unknown provenance field `{}`", pr.field));
+                    self.bad(
+                        pp.key("field"),
+                        format!("unknown provenance field `{}`", pr.field),
+                    );
                 }
-                if let Origin::Derived { from, to, similarity, .. } = &pr.origin {
+                if let Origin::Derived {
+                    from,
+                    to,
+                    similarity,
+                    ..
+                } = &pr.origin
+                {
                     for (key, name) in [("from", from), ("to", to)] {
                         if !task_names.contains(name.as_str()) {
                             self.bad(pp.key("origin").key(key), format!("provenance names task `{name}`, which the plan does not define"));
                         }
                     }
                     if !(0.0..=1.0).contains(similarity) {
-                        self.bad(pp.key("origin").key("similarity"), format!("similarity {similarity} is outside 0..=1"));
+                        self.bad(
+                            pp.key("origin").key("similarity"),
+                            format!("similarity {similarity} is outside 0..=1"),
+                        );
                     }
                 }
             }
@@ -407,14 +527,23 @@ impl Validator {
         let mut seeds = HashSet::new();
         for (i, s) in plan.seeds.iter().enumerate() {
             if !seeds.insert(*s) {
-                self.bad(root.key("seeds").index(i), format!("seed {s} is listed twice"));
+                self.bad(
+                    root.key("seeds").index(i),
+                    format!("seed {s} is listed twice"),
+                );
             }
         }
         if !plan.stages.is_empty() && plan.seeds.is_empty() {
-            self.bad(root.key("seeds"), "a plan with stages needs at least one seed");
+            self.bad(
+                root.key("seeds"),
+                "a plan with stages needs at least one seed",
+            );
         }
         if plan.evaluation.every_episodes > 0 && plan.evaluation.episodes == 0 {
-            self.bad(root.key("evaluation").key("episodes"), "evaluating every N episodes needs at least one episode per evaluation");
+            self.bad(
+                root.key("evaluation").key("episodes"),
+                "evaluating every N episodes needs at least one episode per evaluation",
+            );
         }
     }
 
@@ -427,7 +556,11 @@ impl Validator {
                         self.bad(ip.key("component"), format!("the reward names component `{component}`, which is not in the basis"));
                     }
                 }
-                RewardItem::Gate { when, then, otherwise } => {
+                RewardItem::Gate {
+                    when,
+                    then,
+                    otherwise,
+                } => {
                     self.expr(when, ip.key("when"));
                     self.reward(then, ip.key("then"), basis);
                     self.reward(otherwise, ip.key("otherwise"), basis);
@@ -441,7 +574,10 @@ impl Validator {
             Expr::Num { .. } | Expr::Entity { .. } => {}
             Expr::Vec3 { items } => {
                 if items.len() != 3 {
-                    self.bad(p.key("items"), format!("a vector has 3 items, found {}", items.len()));
+                    self.bad(
+                        p.key("items"),
+                        format!("a vector has 3 items, found {}", items.len()),
+                    );
                 }
                 for (i, x) in items.iter().enumerate() {
                     self.expr(x, p.key("items").index(i));
@@ -457,7 +593,12 @@ impl Validator {
                 if args.len() != arity(*call) {
                     self.bad(
                         p.key("args"),
-                        format!("`{}` takes {} argument(s), found {}", builtin_name(*call), arity(*call), args.len()),
+                        format!(
+                            "`{}` takes {} argument(s), found {}",
+                            builtin_name(*call),
+                            arity(*call),
+                            args.len()
+                        ),
                     );
                 }
                 for (i, a) in args.iter().enumerate() {
@@ -485,20 +626,36 @@ impl Validator {
                 }
             }
         }
-        for (key, v) in [("batch_size", prm.batch_size), ("train_freq", prm.train_freq), ("gradient_steps", prm.gradient_steps)] {
+        for (key, v) in [
+            ("batch_size", prm.batch_size),
+            ("train_freq", prm.train_freq),
+            ("gradient_steps", prm.gradient_steps),
+        ] {
             if v == 0 {
                 self.bad(p.key(key), format!("{key} must be at least 1"));
             }
         }
         if prm.buffer_size < u64::from(prm.batch_size) {
-            self.bad(p.key("buffer_size"), format!("buffer_size {} is smaller than batch_size {}", prm.buffer_size, prm.batch_size));
+            self.bad(
+                p.key("buffer_size"),
+                format!(
+                    "buffer_size {} is smaller than batch_size {}",
+                    prm.buffer_size, prm.batch_size
+                ),
+            );
         }
         if prm.hidden.is_empty() || prm.hidden.contains(&0) {
-            self.bad(p.key("hidden"), "hidden needs at least one layer, each at least 1 wide");
+            self.bad(
+                p.key("hidden"),
+                "hidden needs at least one layer, each at least 1 wide",
+            );
         }
     }
 }
 
 fn builtin_name(b: Builtin) -> String {
-    serde_json::to_value(b).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_else(|| format!("{b:?}"))
+    serde_json::to_value(b)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_else(|| format!("{b:?}"))
 }

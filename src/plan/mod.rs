@@ -7,10 +7,12 @@ mod compilation;
 pub mod ir;
 pub mod json_pos;
 mod load;
+mod write;
 
 pub use compilation::{
-    benchmark_scene, ordered_placements, scene, seconds_to_steps, BuildError, Compilation, ComponentDecl, EpisodeLength,
-    TaskDecl,
+    benchmark_scene, ordered_placements, scene, seconds_to_steps, BuildError, Compilation,
+    ComponentDecl, EpisodeLength, TaskDecl,
 };
 pub use ir::*;
 pub use load::{load_plan, parse_plan, validate, Issue, PlanLoadError, PlanLoadErrorKind};
+pub use write::{plan_to_json, value_to_json};

@@ -1,6 +1,8 @@
 //! Tree-walking evaluation of [`Expr`] and reward programs, allocation-free.
 
-use super::{overlap_fraction, Axis, BinaryOp, Builtin, Entity, Expr, Observables, RewardItem, UnaryOp};
+use super::{
+    overlap_fraction, Axis, BinaryOp, Builtin, Entity, Expr, Observables, RewardItem, UnaryOp,
+};
 use std::fmt;
 
 /// A runtime value. Entities evaluate to their position (blocks, goals), the 3×3 tip matrix,
@@ -78,7 +80,9 @@ fn boolean(v: Value, what: &str) -> Result<bool, EvalError> {
 fn zip(a: Value, b: Value, f: impl Fn(f64, f64) -> f64) -> Result<Value, EvalError> {
     Ok(match (a, b) {
         (Value::Scalar(x), Value::Scalar(y)) => Value::Scalar(f(x, y)),
-        (Value::Vec3(x), Value::Vec3(y)) => Value::Vec3([f(x[0], y[0]), f(x[1], y[1]), f(x[2], y[2])]),
+        (Value::Vec3(x), Value::Vec3(y)) => {
+            Value::Vec3([f(x[0], y[0]), f(x[1], y[1]), f(x[2], y[2])])
+        }
         (Value::Joints(x), Value::Joints(y)) => {
             let mut out = [0.0; 9];
             for i in 0..9 {
@@ -122,13 +126,16 @@ fn sum_sq(v: Value) -> Result<f64, EvalError> {
 /// `dist` and `dist_xy`: Euclidean for points, Frobenius for the tip matrix against a point.
 fn distance(a: Value, b: Value, xy_only: bool) -> Result<f64, EvalError> {
     let dims = if xy_only { 2 } else { 3 };
-    let point_dist = |p: [f64; 3], q: [f64; 3]| (0..dims).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>();
+    let point_dist =
+        |p: [f64; 3], q: [f64; 3]| (0..dims).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>();
     Ok(match (a, b) {
         (Value::Vec3(p), Value::Vec3(q)) => point_dist(p, q).sqrt(),
         (Value::Tips(t), Value::Vec3(q)) | (Value::Vec3(q), Value::Tips(t)) => {
             t.iter().map(|row| point_dist(*row, q)).sum::<f64>().sqrt()
         }
-        (Value::Tips(t), Value::Tips(u)) => (0..3).map(|i| point_dist(t[i], u[i])).sum::<f64>().sqrt(),
+        (Value::Tips(t), Value::Tips(u)) => {
+            (0..3).map(|i| point_dist(t[i], u[i])).sum::<f64>().sqrt()
+        }
         (a, b) => return err(format!("dist of {a:?} and {b:?}")),
     })
 }
@@ -199,7 +206,10 @@ impl Expr {
             _ => 1,
         };
         if args.len() != arity {
-            return err(format!("{call:?} takes {arity} arguments, got {}", args.len()));
+            return err(format!(
+                "{call:?} takes {arity} arguments, got {}",
+                args.len()
+            ));
         }
         match call {
             Builtin::Dist | Builtin::DistXy => {
@@ -257,7 +267,9 @@ fn binary_op(op: BinaryOp, l: Value, r: Value) -> Result<Value, EvalError> {
         Mul | Div => {
             let f = |a: f64, b: f64| if op == Mul { a * b } else { a / b };
             match (l, r) {
-                (Value::Scalar(s), v) if !matches!(v, Value::Bool(_)) && op == Mul => Ok(map(v, |x| s * x)),
+                (Value::Scalar(s), v) if !matches!(v, Value::Bool(_)) && op == Mul => {
+                    Ok(map(v, |x| s * x))
+                }
                 (v, Value::Scalar(s)) if !matches!(v, Value::Bool(_)) => Ok(map(v, |x| f(x, s))),
                 (l, r) => err(format!("{op:?} of {l:?} and {r:?}")),
             }
@@ -281,8 +293,15 @@ fn binary_op(op: BinaryOp, l: Value, r: Value) -> Result<Value, EvalError> {
 /// One reward item with its component resolved to an index.
 #[derive(Debug, Clone)]
 enum Item {
-    Term { weight: f64, component: usize },
-    Gate { when: Expr, then: Vec<Item>, otherwise: Vec<Item> },
+    Term {
+        weight: f64,
+        component: usize,
+    },
+    Gate {
+        when: Expr,
+        then: Vec<Item>,
+        otherwise: Vec<Item>,
+    },
 }
 
 /// A task's reward, ready to evaluate every control step: the components it uses, the
@@ -298,7 +317,11 @@ pub struct RewardProgram {
 
 impl RewardProgram {
     /// Resolve `items` against `components` (name, expression). Unknown names are an error.
-    pub fn new(components: &[(String, Expr)], items: &[RewardItem], scale: f64) -> Result<Self, EvalError> {
+    pub fn new(
+        components: &[(String, Expr)],
+        items: &[RewardItem],
+        scale: f64,
+    ) -> Result<Self, EvalError> {
         let mut names = Vec::new();
         let mut exprs = Vec::new();
         fn resolve(
@@ -314,18 +337,25 @@ impl RewardProgram {
                         let index = match names.iter().position(|n| n == component) {
                             Some(i) => i,
                             None => {
-                                let (_, expr) = components
-                                    .iter()
-                                    .find(|(n, _)| n == component)
-                                    .ok_or_else(|| EvalError(format!("unknown component `{component}`")))?;
+                                let (_, expr) =
+                                    components.iter().find(|(n, _)| n == component).ok_or_else(
+                                        || EvalError(format!("unknown component `{component}`")),
+                                    )?;
                                 names.push(component.clone());
                                 exprs.push(expr.clone());
                                 names.len() - 1
                             }
                         };
-                        Ok(Item::Term { weight: weight.value, component: index })
+                        Ok(Item::Term {
+                            weight: weight.value,
+                            component: index,
+                        })
                     }
-                    RewardItem::Gate { when, then, otherwise } => Ok(Item::Gate {
+                    RewardItem::Gate {
+                        when,
+                        then,
+                        otherwise,
+                    } => Ok(Item::Gate {
                         when: when.clone(),
                         then: resolve(then, components, names, exprs)?,
                         otherwise: resolve(otherwise, components, names, exprs)?,
@@ -334,7 +364,12 @@ impl RewardProgram {
                 .collect()
         }
         let items = resolve(items, components, &mut names, &mut exprs)?;
-        Ok(RewardProgram { names, exprs, items, scale })
+        Ok(RewardProgram {
+            names,
+            exprs,
+            items,
+            scale,
+        })
     }
 
     /// Names of the components this program uses, in first-use order; `contributions` in
@@ -359,15 +394,28 @@ impl RewardProgram {
         Ok(total)
     }
 
-    fn eval_items(&self, items: &[Item], frames: Frames<'_>, out: &mut [f64]) -> Result<(), EvalError> {
+    fn eval_items(
+        &self,
+        items: &[Item],
+        frames: Frames<'_>,
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         for item in items {
             match item {
                 Item::Term { weight, component } => {
                     let v = self.exprs[*component].eval_scalar(frames)?;
                     out[*component] += self.scale * weight * v;
                 }
-                Item::Gate { when, then, otherwise } => {
-                    let branch = if boolean(when.eval(frames)?, "a gate")? { then } else { otherwise };
+                Item::Gate {
+                    when,
+                    then,
+                    otherwise,
+                } => {
+                    let branch = if boolean(when.eval(frames)?, "a gate")? {
+                        then
+                    } else {
+                        otherwise
+                    };
                     self.eval_items(branch, frames, out)?;
                 }
             }
@@ -383,7 +431,9 @@ mod tests {
     use crate::reward::BlockState;
 
     fn num(x: &str) -> Expr {
-        Expr::Num { value: Num::parse(x).unwrap() }
+        Expr::Num {
+            value: Num::parse(x).unwrap(),
+        }
     }
     fn ent(e: Entity) -> Expr {
         Expr::Entity { entity: e }
@@ -395,7 +445,11 @@ mod tests {
     fn obs_with_tips(z: f64) -> Observables {
         let mut o = Observables::default();
         o.tips = [[0.0, 0.0, z]; 3];
-        o.blocks[1] = BlockState { position: [0.0, 0.0, 0.0], size: [0.065; 3], ..Default::default() };
+        o.blocks[1] = BlockState {
+            position: [0.0, 0.0, 0.0],
+            size: [0.065; 3],
+            ..Default::default()
+        };
         o.blocks[1].orientation = [0.0, 0.0, 0.0, 1.0];
         o
     }
@@ -405,7 +459,11 @@ mod tests {
         let now = obs_with_tips(1.0);
         let prev = obs_with_tips(2.0);
         let d = call(Builtin::Dist, vec![ent(Entity::Tips), ent(Entity::Block2)]);
-        let f = Frames { now: &now, prev: Some(&prev), init: &prev };
+        let f = Frames {
+            now: &now,
+            prev: Some(&prev),
+            init: &prev,
+        };
         assert!((d.eval_scalar(f).unwrap() - 3f64.sqrt()).abs() < 1e-12);
         let delta = call(Builtin::Delta, vec![d.clone()]);
         assert!((delta.eval_scalar(f).unwrap() - (3f64.sqrt() - 2.0 * 3f64.sqrt())).abs() < 1e-12);
@@ -418,19 +476,35 @@ mod tests {
     #[test]
     fn gated_program_contributions() {
         let now = obs_with_tips(1.0);
-        let f = Frames { now: &now, prev: None, init: &now };
+        let f = Frames {
+            now: &now,
+            prev: None,
+            init: &now,
+        };
         let comps = vec![("a".to_string(), num("2")), ("b".to_string(), num("3"))];
         let cond = Expr::Binary {
             binary: BinaryOp::Gt,
-            lhs: Box::new(Expr::Field { of: Box::new(ent(Entity::Block2)), axis: Axis::Z }),
+            lhs: Box::new(Expr::Field {
+                of: Box::new(ent(Entity::Block2)),
+                axis: Axis::Z,
+            }),
             rhs: Box::new(num("0.5")),
         };
         let items = vec![
-            RewardItem::Term { weight: Num::parse("10").unwrap(), component: "a".into() },
+            RewardItem::Term {
+                weight: Num::parse("10").unwrap(),
+                component: "a".into(),
+            },
             RewardItem::Gate {
                 when: cond,
-                then: vec![RewardItem::Term { weight: Num::parse("1").unwrap(), component: "b".into() }],
-                otherwise: vec![RewardItem::Term { weight: Num::parse("-1").unwrap(), component: "b".into() }],
+                then: vec![RewardItem::Term {
+                    weight: Num::parse("1").unwrap(),
+                    component: "b".into(),
+                }],
+                otherwise: vec![RewardItem::Term {
+                    weight: Num::parse("-1").unwrap(),
+                    component: "b".into(),
+                }],
             },
         ];
         let p = RewardProgram::new(&comps, &items, 0.5).unwrap();
@@ -438,6 +512,14 @@ mod tests {
         let total = p.eval(f, &mut c).unwrap();
         assert_eq!(c, vec![10.0, -1.5]);
         assert_eq!(total, 8.5);
-        assert!(RewardProgram::new(&comps, &[RewardItem::Term { weight: Num::computed(1.0), component: "zz".into() }], 1.0).is_err());
+        assert!(RewardProgram::new(
+            &comps,
+            &[RewardItem::Term {
+                weight: Num::computed(1.0),
+                component: "zz".into()
+            }],
+            1.0
+        )
+        .is_err());
     }
 }

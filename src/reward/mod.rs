@@ -131,13 +131,32 @@ pub enum Builtin {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Expr {
-    Num { value: Num },
-    Vec3 { items: Vec<Expr> },
-    Entity { entity: Entity },
-    Field { of: Box<Expr>, axis: Axis },
-    Unary { unary: UnaryOp, arg: Box<Expr> },
-    Binary { binary: BinaryOp, lhs: Box<Expr>, rhs: Box<Expr> },
-    Call { call: Builtin, args: Vec<Expr> },
+    Num {
+        value: Num,
+    },
+    Vec3 {
+        items: Vec<Expr>,
+    },
+    Entity {
+        entity: Entity,
+    },
+    Field {
+        of: Box<Expr>,
+        axis: Axis,
+    },
+    Unary {
+        unary: UnaryOp,
+        arg: Box<Expr>,
+    },
+    Binary {
+        binary: BinaryOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
+    Call {
+        call: Builtin,
+        args: Vec<Expr>,
+    },
 }
 
 /// One item of a task's reward: a weighted component, or a gate choosing between two sums.
@@ -146,6 +165,13 @@ pub enum Expr {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RewardItem {
-    Term { weight: Num, component: String },
-    Gate { when: Expr, then: Vec<RewardItem>, otherwise: Vec<RewardItem> },
+    Term {
+        weight: Num,
+        component: String,
+    },
+    Gate {
+        when: Expr,
+        then: Vec<RewardItem>,
+        otherwise: Vec<RewardItem>,
+    },
 }

@@ -39,12 +39,28 @@ pub struct Observables {
 fn aabb_half_extents(size: [f64; 3], q: [f64; 4]) -> [f64; 3] {
     let [x, y, z, w] = q;
     let n = (x * x + y * y + z * z + w * w).sqrt();
-    let (x, y, z, w) = if n > 0.0 { (x / n, y / n, z / n, w / n) } else { (0.0, 0.0, 0.0, 1.0) };
+    let (x, y, z, w) = if n > 0.0 {
+        (x / n, y / n, z / n, w / n)
+    } else {
+        (0.0, 0.0, 0.0, 1.0)
+    };
     // Rotation matrix rows; the AABB half-extent along axis i is Σ_j |R_ij| · h_j.
     let r = [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ];
     let h = [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0];
     let mut out = [0.0; 3];
@@ -82,12 +98,21 @@ mod tests {
     const IDENTITY: [f64; 4] = [0.0, 0.0, 0.0, 1.0];
 
     fn block_at(p: [f64; 3]) -> BlockState {
-        BlockState { position: p, orientation: IDENTITY, size: CUBE, ..Default::default() }
+        BlockState {
+            position: p,
+            orientation: IDENTITY,
+            size: CUBE,
+            ..Default::default()
+        }
     }
 
     #[test]
     fn full_partial_and_no_overlap() {
-        let goal = GoalState { position: [0.0, 0.0, 0.0325], orientation: IDENTITY, size: CUBE };
+        let goal = GoalState {
+            position: [0.0, 0.0, 0.0325],
+            orientation: IDENTITY,
+            size: CUBE,
+        };
         assert!((overlap_fraction(&block_at([0.0, 0.0, 0.0325]), &goal) - 1.0).abs() < 1e-12);
         // A 6.5 mm shift along one axis costs 10 % (causalworld-facts.md).
         let shifted = overlap_fraction(&block_at([0.0065, 0.0, 0.0325]), &goal);
