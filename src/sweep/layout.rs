@@ -1,0 +1,286 @@
+//! A sweep directory: the jobs' plans, the manifest, the jobs' run directories.
+//!
+//! ```text
+//! DIR/sweep.json          the manifest: the sweep, its axes and seeds, one entry per job
+//! DIR/jobs.tsv            index, id, seed, plan, run dir — one line per job (for the array script)
+//! DIR/plans/<id>.json     each job's plan (its `seeds` is the job's seed)
+//! DIR/jobs/<id>/          each job's run directory (`kcacc run … --out`)
+//! DIR/logs/               one log per job (local) or per array task (Slurm)
+//! DIR/report/             the combined report
+//! ```
+//!
+//! Paths inside the manifest are relative to DIR, so a directory can be moved as a whole.
+//! Job directories are named by job id: re-expanding after changing one axis value keeps
+//! every other job's directory and results.
+
+use super::expand::{AxisSummary, Expansion, Job};
+use super::id::JobId;
+use super::spec::Setting;
+use crate::plan::{Plan, Source};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+pub const MANIFEST_JSON: &str = "sweep.json";
+pub const JOBS_TSV: &str = "jobs.tsv";
+pub const PLANS_DIR: &str = "plans";
+pub const JOBS_DIR: &str = "jobs";
+pub const LOGS_DIR: &str = "logs";
+pub const REPORT_DIR: &str = "report";
+
+/// The manifest's schema version.
+pub const MANIFEST_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    pub kcac_sweep: u32,
+    pub sweep: String,
+    pub curriculum: String,
+    pub source: Source,
+    pub axes: Vec<AxisSummary>,
+    pub seeds: Vec<u64>,
+    pub jobs: Vec<ManifestJob>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManifestJob {
+    pub index: usize,
+    pub id: JobId,
+    pub seed: u64,
+    pub point: usize,
+    pub settings: Vec<Setting>,
+    /// The plan file, relative to the sweep directory.
+    pub plan: String,
+    /// The run directory, relative to the sweep directory.
+    pub dir: String,
+}
+
+/// A sweep directory could not be written or read.
+#[derive(Debug)]
+pub struct LayoutError {
+    pub action: String,
+    pub path: PathBuf,
+    pub message: String,
+}
+
+impl fmt::Display for LayoutError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "cannot {} {}: {}",
+            self.action,
+            self.path.display(),
+            self.message
+        )
+    }
+}
+
+impl std::error::Error for LayoutError {}
+
+fn io_err(action: &str, path: &Path, e: io::Error) -> LayoutError {
+    LayoutError {
+        action: action.to_string(),
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Where one job's files are, as absolute-or-as-given paths.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobPaths {
+    pub index: usize,
+    pub id: JobId,
+    pub seed: u64,
+    pub settings: Vec<Setting>,
+    pub plan: PathBuf,
+    pub dir: PathBuf,
+    pub log: PathBuf,
+}
+
+#[derive(Debug, Clone)]
+pub struct SweepDir {
+    root: PathBuf,
+}
+
+impl SweepDir {
+    pub fn new(root: impl Into<PathBuf>) -> SweepDir {
+        SweepDir { root: root.into() }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn manifest_path(&self) -> PathBuf {
+        self.root.join(MANIFEST_JSON)
+    }
+
+    pub fn report_dir(&self) -> PathBuf {
+        self.root.join(REPORT_DIR)
+    }
+
+    pub fn logs_dir(&self) -> PathBuf {
+        self.root.join(LOGS_DIR)
+    }
+
+    pub fn job_paths(&self, job: &ManifestJob) -> JobPaths {
+        JobPaths {
+            index: job.index,
+            id: job.id.clone(),
+            seed: job.seed,
+            settings: job.settings.clone(),
+            plan: self.root.join(&job.plan),
+            dir: self.root.join(&job.dir),
+            log: self.root.join(LOGS_DIR).join(format!("{}.log", job.id)),
+        }
+    }
+
+    /// Write every job's plan, the manifest and `jobs.tsv`. Refuses a directory that holds
+    /// another sweep's manifest, or files that are not a sweep's. Existing job directories
+    /// are left alone (that is how results survive re-expansion).
+    pub fn write(&self, exp: &Expansion) -> Result<Manifest, LayoutError> {
+        self.check_owner(&exp.sweep)?;
+        for sub in [PLANS_DIR, JOBS_DIR, LOGS_DIR] {
+            let p = self.root.join(sub);
+            fs::create_dir_all(&p).map_err(|e| io_err("create", &p, e))?;
+        }
+        let manifest = manifest_of(exp);
+        for (job, entry) in exp.jobs.iter().zip(&manifest.jobs) {
+            write_if_changed(
+                &self.root.join(&entry.plan),
+                plan_json(&job.plan).as_bytes(),
+            )?;
+        }
+        let mut json =
+            serde_json::to_string_pretty(&manifest).expect("a manifest always serialises");
+        json.push('\n');
+        write_if_changed(&self.manifest_path(), json.as_bytes())?;
+        write_if_changed(&self.root.join(JOBS_TSV), jobs_tsv(&manifest).as_bytes())?;
+        Ok(manifest)
+    }
+
+    pub fn read_manifest(&self) -> Result<Manifest, LayoutError> {
+        let p = self.manifest_path();
+        let text = fs::read_to_string(&p).map_err(|e| io_err("read", &p, e))?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| LayoutError {
+            action: "read".into(),
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        if m.kcac_sweep > MANIFEST_VERSION {
+            return Err(LayoutError {
+                action: "read".into(),
+                path: p,
+                message: format!(
+                    "manifest version {} is newer than this kcacc understands ({MANIFEST_VERSION})",
+                    m.kcac_sweep
+                ),
+            });
+        }
+        Ok(m)
+    }
+
+    fn check_owner(&self, sweep: &str) -> Result<(), LayoutError> {
+        if self.root.exists() && !self.root.is_dir() {
+            return Err(LayoutError {
+                action: "use".into(),
+                path: self.root.clone(),
+                message: "it is not a directory".into(),
+            });
+        }
+        if self.manifest_path().exists() {
+            let m = self.read_manifest()?;
+            if m.sweep != sweep {
+                return Err(LayoutError {
+                    action: "use".into(),
+                    path: self.root.clone(),
+                    message: format!(
+                        "it holds sweep `{}`, not `{sweep}`; choose another directory",
+                        m.sweep
+                    ),
+                });
+            }
+            return Ok(());
+        }
+        let foreign: Vec<String> = match fs::read_dir(&self.root) {
+            Ok(rd) => rd
+                .filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect(),
+            Err(_) => Vec::new(),
+        };
+        if !foreign.is_empty() {
+            let mut names = foreign;
+            names.sort();
+            return Err(LayoutError {
+                action: "use".into(),
+                path: self.root.clone(),
+                message: format!(
+                    "it is not empty and holds no {MANIFEST_JSON} (found {}); choose a new or empty directory",
+                    names.join(", ")
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+pub fn manifest_of(exp: &Expansion) -> Manifest {
+    Manifest {
+        kcac_sweep: MANIFEST_VERSION,
+        sweep: exp.sweep.clone(),
+        curriculum: exp.curriculum.clone(),
+        source: exp.source.clone(),
+        axes: exp.axes.clone(),
+        seeds: exp.seeds.clone(),
+        jobs: exp.jobs.iter().map(manifest_job).collect(),
+    }
+}
+
+fn manifest_job(job: &Job) -> ManifestJob {
+    ManifestJob {
+        index: job.index,
+        id: job.id.clone(),
+        seed: job.seed,
+        point: job.point,
+        settings: job.settings.clone(),
+        plan: format!("{PLANS_DIR}/{}.json", job.id),
+        dir: format!("{JOBS_DIR}/{}", job.id),
+    }
+}
+
+/// The plan file as `kcacc plan` and `kcacc run` write it.
+pub fn plan_json(plan: &Plan) -> String {
+    let mut s = serde_json::to_string_pretty(plan).expect("a plan always serialises");
+    s.push('\n');
+    s
+}
+
+/// `index id seed plan dir`, tab-separated, with a header line; read by the array script.
+pub fn jobs_tsv(m: &Manifest) -> String {
+    let mut out = String::from("index\tid\tseed\tplan\tdir\n");
+    for j in &m.jobs {
+        out.push_str(&format!(
+            "{}\t{}\t{}\t{}\t{}\n",
+            j.index, j.id, j.seed, j.plan, j.dir
+        ));
+    }
+    out
+}
+
+/// Write `bytes` to `path` through a temporary file, unless it already holds them.
+pub fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), LayoutError> {
+    if fs::read(path).map(|old| old == bytes).unwrap_or(false) {
+        return Ok(());
+    }
+    if let Some(dir) = path.parent() {
+        fs::create_dir_all(dir).map_err(|e| io_err("create", dir, e))?;
+    }
+    let tmp = path.with_extension("tmp~");
+    fs::write(&tmp, bytes).map_err(|e| io_err("write", &tmp, e))?;
+    fs::rename(&tmp, path).map_err(|e| io_err("write", path, e))
+}
