@@ -3,7 +3,7 @@
 //!
 //! The hash covers the job's plan JSON and its seed, less what does not change what runs:
 //! `source` (the root file's hash covers the whole file, the sweep block included, so it
-//! would tie every job to every axis value), doc comments, and the source lines in
+//! would tie every job to every axis value), doc comments, and the source positions in
 //! provenance (moving a declaration is not a new experiment). Everything else — reward
 //! programs, stage lengths, parameters, transitions, transfer, the provenance's rule arms
 //! and similarities — is in.
@@ -37,7 +37,7 @@ impl JobId {
     }
 }
 
-/// The plan as hashed: `source`, docs and provenance lines cleared.
+/// The plan as hashed: `source`, docs and provenance positions cleared.
 pub fn identity_view(plan: &Plan) -> Plan {
     let mut p = plan.clone();
     p.source = Source {
@@ -54,8 +54,14 @@ pub fn identity_view(plan: &Plan) -> Plan {
     for stage in &mut p.stages {
         for prov in &mut stage.provenance {
             match &mut prov.origin {
-                Origin::Explicit { line } | Origin::Derived { line, .. } => *line = 0,
-                Origin::Default { line } => *line = None,
+                Origin::Explicit { line, file } | Origin::Derived { line, file, .. } => {
+                    *line = 0;
+                    *file = None;
+                }
+                Origin::Default { line, file } => {
+                    *line = None;
+                    *file = None;
+                }
             }
         }
     }

@@ -253,11 +253,9 @@ fn manifest_job(job: &Job) -> ManifestJob {
     }
 }
 
-/// The plan file as `kcacc plan` and `kcacc run` write it.
+/// The plan file as `kcacc plan` writes it.
 pub fn plan_json(plan: &Plan) -> String {
-    let mut s = serde_json::to_string_pretty(plan).expect("a plan always serialises");
-    s.push('\n');
-    s
+    crate::plan::plan_to_json(plan)
 }
 
 /// `index id seed plan dir`, tab-separated, with a header line; read by the array script.

@@ -9,6 +9,7 @@
 //!
 //! Nothing here prints: progress comes back as events, failures as data.
 
+pub mod compile;
 pub mod expand;
 pub mod id;
 pub mod layout;
@@ -16,6 +17,7 @@ pub mod local;
 pub mod slurm;
 pub mod spec;
 
+pub use compile::FromCompilation;
 pub use expand::{expand, ExpandError, Expansion, Job, PlanCompiler, PointFailure};
 pub use id::{job_id, JobId};
 pub use layout::{JobPaths, Manifest, ManifestJob, SweepDir};

@@ -1,8 +1,9 @@
 //! A sweep as plain data: the base curriculum and the axes to vary, as the checker resolved
-//! them (names known, stages located), with the source lines that provenance points at.
+//! them (names known, stages located), with the source positions that provenance points at.
 //!
 //! Tests and other callers build these by hand; `check` fills them from a `sweep` block.
 
+use crate::analysis::At;
 use std::fmt;
 
 /// `sweep NAME { curriculum C  stage T for [..] episodes  stage T with [..]  rules [..]  seeds .. }`
@@ -10,7 +11,7 @@ use std::fmt;
 pub struct SweepSpec {
     pub name: String,
     pub doc: Option<String>,
-    pub line: u32,
+    pub at: At,
     /// The base curriculum every job starts from.
     pub curriculum: String,
     /// In the order written; the grid is their cartesian product, the first axis slowest.
@@ -22,7 +23,8 @@ pub struct SweepSpec {
 /// One axis: the thing varied and its values, in the order written.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
-    pub line: u32,
+    /// Where the axis is written; overridden values point their provenance here.
+    pub at: At,
     pub kind: AxisKind,
 }
 

@@ -61,7 +61,8 @@ pub fn stage(task: &str, episodes: u32, params_name: &str, lr: &str, line: u32) 
         transfer: Transfer::default(),
         provenance: vec![Provenance {
             field: "length".into(),
-            origin: Origin::Explicit { line },
+            origin: Origin::Explicit { line, file: None },
+            filled_from_default: vec![],
         }],
     }
 }
@@ -116,11 +117,11 @@ pub fn grasp_stack_spec(lengths: Vec<u32>, sets: &[&str], seeds: Vec<u64>) -> Sw
     SweepSpec {
         name: "grasp_stack_grid".into(),
         doc: None,
-        line: 10,
+        at: kcac::analysis::At::line(10),
         curriculum: "grasp_stack".into(),
         axes: vec![
             kcac::sweep::Axis {
-                line: 12,
+                at: kcac::analysis::At::line(12),
                 kind: AxisKind::StageEpisodes {
                     stage: StageRef {
                         index: 0,
@@ -130,7 +131,7 @@ pub fn grasp_stack_spec(lengths: Vec<u32>, sets: &[&str], seeds: Vec<u64>) -> Sw
                 },
             },
             kcac::sweep::Axis {
-                line: 13,
+                at: kcac::analysis::At::line(13),
                 kind: AxisKind::StageParams {
                     stage: StageRef {
                         index: 1,

@@ -1,0 +1,99 @@
+//! Compiling one grid point: the base curriculum with the point's values written in, then
+//! the ordinary plan building (M included) and the plan's own consistency checks.
+//!
+//! The values replace what the curriculum wrote, exactly as if the sweep's author had
+//! written them there: a length axis is the stage's `for N episodes`, a params axis its
+//! `with P`, a rules axis the curriculum's `rules R`. Provenance points at the sweep's line.
+
+use super::expand::PlanCompiler;
+use super::spec::{AxisKind, AxisValue, GridPoint, SweepSpec};
+use crate::analysis::{At, CurriculumSpec, LengthSpec, Named};
+use crate::plan::{validate, BuildError, Compilation, Plan};
+
+/// Builds job plans from a checked compilation.
+pub struct FromCompilation<'a> {
+    pub compilation: &'a Compilation,
+}
+
+impl FromCompilation<'_> {
+    fn place(&self, at: At) -> String {
+        let file = self.compilation.files.get(at.file).unwrap_or(&self.compilation.file);
+        format!("{file}:{}", at.line)
+    }
+
+    fn build_errors(&self, e: BuildError) -> Vec<String> {
+        match e {
+            BuildError::Schedule { errors, .. } => errors
+                .into_iter()
+                .map(|e| match e.help {
+                    Some(h) => format!("{}: {} (help: {h})", self.place(e.at), e.message),
+                    None => format!("{}: {}", self.place(e.at), e.message),
+                })
+                .collect(),
+            BuildError::Episode { task, at, message } => {
+                vec![format!("{}: task `{task}`: {message}", self.place(at))]
+            }
+            other => vec![other.to_string()],
+        }
+    }
+}
+
+/// Write a point's values into a copy of the base curriculum.
+pub fn apply(spec: &SweepSpec, point: &GridPoint, cur: &mut CurriculumSpec) -> Result<(), Vec<String>> {
+    let mut errors = Vec::new();
+    for (axis, value) in spec.axes.iter().zip(&point.values) {
+        let stage_of = |idx: usize, task: &str, errors: &mut Vec<String>| -> Option<usize> {
+            match cur.stages.get(idx) {
+                Some(st) if st.task == task => Some(idx),
+                _ => {
+                    errors.push(format!(
+                        "the sweep names stage {} (`{task}`), but curriculum `{}` has no such stage",
+                        idx + 1,
+                        cur.name
+                    ));
+                    None
+                }
+            }
+        };
+        match (&axis.kind, value) {
+            (AxisKind::StageEpisodes { stage, .. }, AxisValue::Episodes(n)) => {
+                if let Some(i) = stage_of(stage.index, &stage.task, &mut errors) {
+                    cur.stages[i].length = Some(LengthSpec::Episodes { episodes: *n, at: axis.at });
+                }
+            }
+            (AxisKind::StageParams { stage, .. }, AxisValue::Params(p)) => {
+                if let Some(i) = stage_of(stage.index, &stage.task, &mut errors) {
+                    cur.stages[i].params = Some(Named { name: p.clone(), at: axis.at });
+                }
+            }
+            (AxisKind::Rules { .. }, AxisValue::Rules(r)) => {
+                cur.rules = Some(Named { name: r.clone(), at: axis.at });
+            }
+            (kind, value) => errors.push(format!("axis {kind:?} cannot take the value {value}")),
+        }
+    }
+    if let Some(seeds) = &spec.seeds {
+        cur.seeds = seeds.clone();
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors)
+    }
+}
+
+impl PlanCompiler for FromCompilation<'_> {
+    fn compile(&self, spec: &SweepSpec, point: &GridPoint) -> Result<Plan, Vec<String>> {
+        let mut comp = self.compilation.clone();
+        let Some(cur) = comp.curricula.iter_mut().find(|c| c.name == spec.curriculum) else {
+            return Err(vec![format!("no curriculum `{}`", spec.curriculum)]);
+        };
+        apply(spec, point, cur)?;
+        let plan = comp.plan(Some(&spec.curriculum)).map_err(|e| self.build_errors(e))?;
+        let issues = validate(&plan);
+        if !issues.is_empty() {
+            return Err(issues.into_iter().map(|i| format!("in the plan at {}: {}", i.path, i.message)).collect());
+        }
+        Ok(plan)
+    }
+}
