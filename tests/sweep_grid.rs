@@ -121,7 +121,10 @@ fn ids_ignore_the_source_hash_docs_and_lines_but_not_what_runs() {
     cosmetic.source.file = "elsewhere.kcac".into();
     cosmetic.doc = Some("a new comment".into());
     cosmetic.tasks[0].doc = None;
-    cosmetic.stages[0].provenance[0].origin = kcac::plan::Origin::Explicit { line: 99, file: Some("other.kcac".into()) };
+    cosmetic.stages[0].provenance[0].origin = kcac::plan::Origin::Explicit {
+        line: 99,
+        file: Some("other.kcac".into()),
+    };
     assert_eq!(kcac::sweep::job_id(&cosmetic, 0), id);
 
     assert_ne!(kcac::sweep::job_id(&p, 1), id, "the seed is part of the id");

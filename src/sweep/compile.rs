@@ -17,7 +17,11 @@ pub struct FromCompilation<'a> {
 
 impl FromCompilation<'_> {
     fn place(&self, at: At) -> String {
-        let file = self.compilation.files.get(at.file).unwrap_or(&self.compilation.file);
+        let file = self
+            .compilation
+            .files
+            .get(at.file)
+            .unwrap_or(&self.compilation.file);
         format!("{file}:{}", at.line)
     }
 
@@ -39,7 +43,11 @@ impl FromCompilation<'_> {
 }
 
 /// Write a point's values into a copy of the base curriculum.
-pub fn apply(spec: &SweepSpec, point: &GridPoint, cur: &mut CurriculumSpec) -> Result<(), Vec<String>> {
+pub fn apply(
+    spec: &SweepSpec,
+    point: &GridPoint,
+    cur: &mut CurriculumSpec,
+) -> Result<(), Vec<String>> {
     let mut errors = Vec::new();
     for (axis, value) in spec.axes.iter().zip(&point.values) {
         let stage_of = |idx: usize, task: &str, errors: &mut Vec<String>| -> Option<usize> {
@@ -58,16 +66,25 @@ pub fn apply(spec: &SweepSpec, point: &GridPoint, cur: &mut CurriculumSpec) -> R
         match (&axis.kind, value) {
             (AxisKind::StageEpisodes { stage, .. }, AxisValue::Episodes(n)) => {
                 if let Some(i) = stage_of(stage.index, &stage.task, &mut errors) {
-                    cur.stages[i].length = Some(LengthSpec::Episodes { episodes: *n, at: axis.at });
+                    cur.stages[i].length = Some(LengthSpec::Episodes {
+                        episodes: *n,
+                        at: axis.at,
+                    });
                 }
             }
             (AxisKind::StageParams { stage, .. }, AxisValue::Params(p)) => {
                 if let Some(i) = stage_of(stage.index, &stage.task, &mut errors) {
-                    cur.stages[i].params = Some(Named { name: p.clone(), at: axis.at });
+                    cur.stages[i].params = Some(Named {
+                        name: p.clone(),
+                        at: axis.at,
+                    });
                 }
             }
             (AxisKind::Rules { .. }, AxisValue::Rules(r)) => {
-                cur.rules = Some(Named { name: r.clone(), at: axis.at });
+                cur.rules = Some(Named {
+                    name: r.clone(),
+                    at: axis.at,
+                });
             }
             (kind, value) => errors.push(format!("axis {kind:?} cannot take the value {value}")),
         }
@@ -85,14 +102,23 @@ pub fn apply(spec: &SweepSpec, point: &GridPoint, cur: &mut CurriculumSpec) -> R
 impl PlanCompiler for FromCompilation<'_> {
     fn compile(&self, spec: &SweepSpec, point: &GridPoint) -> Result<Plan, Vec<String>> {
         let mut comp = self.compilation.clone();
-        let Some(cur) = comp.curricula.iter_mut().find(|c| c.name == spec.curriculum) else {
+        let Some(cur) = comp
+            .curricula
+            .iter_mut()
+            .find(|c| c.name == spec.curriculum)
+        else {
             return Err(vec![format!("no curriculum `{}`", spec.curriculum)]);
         };
         apply(spec, point, cur)?;
-        let plan = comp.plan(Some(&spec.curriculum)).map_err(|e| self.build_errors(e))?;
+        let plan = comp
+            .plan(Some(&spec.curriculum))
+            .map_err(|e| self.build_errors(e))?;
         let issues = validate(&plan);
         if !issues.is_empty() {
-            return Err(issues.into_iter().map(|i| format!("in the plan at {}: {}", i.path, i.message)).collect());
+            return Err(issues
+                .into_iter()
+                .map(|i| format!("in the plan at {}: {}", i.path, i.message))
+                .collect());
         }
         Ok(plan)
     }

@@ -180,11 +180,14 @@ mod tests {
         SweepSpec {
             name: "s".into(),
             doc: None,
-            line: 1,
+            at: At::line(1),
             curriculum: "c".into(),
             axes: axes
                 .into_iter()
-                .map(|kind| Axis { line: 2, kind })
+                .map(|kind| Axis {
+                    at: At::line(2),
+                    kind,
+                })
                 .collect(),
             seeds: None,
         }
