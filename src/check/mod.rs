@@ -1,1 +1,159 @@
-//! TODO(owner of this module): see HACKING.md.
+//! The checker: names across a file and its imports, types, the reward-shape rule, params
+//! ranges, rule coverage, curricula; diagnostics as data; the checked model ([`model`]).
+//!
+//! Front doors: [`check_files`] (every diagnostic of every file, the CLI's `check`) and
+//! [`load_program`] (one file's [`Program`], used by `plan`).
+
+mod checker;
+mod curriculum;
+pub mod diagnostic;
+mod expr;
+mod load;
+pub mod model;
+mod params;
+mod rules;
+mod task;
+
+pub use diagnostic::{Diagnostic, Label, Severity, SourceFile};
+pub use load::MAX_FILE_BYTES;
+pub use model::Program;
+
+use load::Session;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+/// The result of checking one root file.
+#[derive(Debug)]
+pub struct FileCheck {
+    pub path: PathBuf,
+    /// The checked program, when the file (and its imports) had no errors.
+    pub program: Option<Program>,
+}
+
+/// The result of [`check_files`].
+#[derive(Debug, Default)]
+pub struct CheckOutput {
+    /// Every diagnostic of every file (imports included), each once, in the order found.
+    pub diagnostics: Vec<Diagnostic>,
+    /// One entry per input path, in order.
+    pub files: Vec<FileCheck>,
+    /// Input paths that could not be read (also in `diagnostics`), with a one-line message.
+    pub io_errors: Vec<(PathBuf, String)>,
+}
+
+impl CheckOutput {
+    pub fn error_count(&self) -> usize {
+        self.diagnostics.iter().filter(|d| d.is_error()).count()
+    }
+    pub fn warning_count(&self) -> usize {
+        self.diagnostics.iter().filter(|d| !d.is_error()).count()
+    }
+}
+
+fn check_root(
+    session: &mut Session,
+    root: usize,
+    path: &Path,
+) -> (Option<Program>, Vec<Diagnostic>) {
+    let closure = session.closure(root);
+    if !closure.complete {
+        return (None, Vec::new());
+    }
+    // Program-local file indices: root first, then imports depth-first.
+    let files: Vec<_> = closure
+        .files
+        .iter()
+        .map(|&f| session.files[f].file.clone())
+        .collect();
+    let local = |f: usize| {
+        closure
+            .files
+            .iter()
+            .position(|&x| x == f)
+            .expect("in the closure")
+    };
+    let asts: Vec<(usize, &crate::syntax::ast::File)> = closure
+        .decl_order
+        .iter()
+        .map(|&f| {
+            (
+                local(f),
+                session.files[f].ast.as_ref().expect("complete closure"),
+            )
+        })
+        .collect();
+    let checker = checker::Checker::new(files, &asts);
+    checker.run(path.to_path_buf(), 0)
+}
+
+fn dedup_into(
+    out: &mut Vec<Diagnostic>,
+    seen: &mut HashSet<(
+        Option<PathBuf>,
+        Option<crate::syntax::Span>,
+        &'static str,
+        String,
+    )>,
+    ds: Vec<Diagnostic>,
+) {
+    for d in ds {
+        if seen.insert(d.dedup_key()) {
+            out.push(d);
+        }
+    }
+}
+
+/// Check every file (each with its imports): all diagnostics of all files in one run.
+/// Files imported by several inputs are read and parsed once; a diagnostic reached twice
+/// is reported once.
+pub fn check_files(paths: &[PathBuf]) -> CheckOutput {
+    let mut session = Session::default();
+    let mut out = CheckOutput::default();
+    let mut seen = HashSet::new();
+    for path in paths {
+        let root = session.load_root(path);
+        let before = std::mem::take(&mut session.diagnostics);
+        dedup_into(&mut out.diagnostics, &mut seen, before);
+        let program = match root {
+            Ok(root) => {
+                let (program, diags) = check_root(&mut session, root, path);
+                let import_diags = std::mem::take(&mut session.diagnostics);
+                dedup_into(&mut out.diagnostics, &mut seen, import_diags);
+                dedup_into(&mut out.diagnostics, &mut seen, diags);
+                program
+            }
+            Err(message) => {
+                out.io_errors.push((path.clone(), message));
+                None
+            }
+        };
+        out.files.push(FileCheck {
+            path: path.clone(),
+            program,
+        });
+    }
+    out
+}
+
+/// Check one file: its program, or every error (and warning) found.
+pub fn load_program(path: &Path) -> Result<Program, Vec<Diagnostic>> {
+    let out = check_files(&[path.to_path_buf()]);
+    match out.files.into_iter().next().and_then(|f| f.program) {
+        Some(p) => Ok(p),
+        None => Err(out.diagnostics),
+    }
+}
+
+/// Check a root file whose text is given (imports are read from disk, relative to
+/// `path`'s directory). Returns the program (if clean) and every diagnostic.
+pub fn check_source(path: &Path, text: &str) -> (Option<Program>, Vec<Diagnostic>) {
+    let mut session = Session::default();
+    let root = session.add_text(path, text.to_string());
+    let (program, diags) = check_root(&mut session, root, path);
+    let mut all = std::mem::take(&mut session.diagnostics);
+    all.extend(diags);
+    let mut seen = HashSet::new();
+    let mut out = Vec::new();
+    dedup_into(&mut out, &mut seen, all);
+    (program, out)
+}

@@ -1,6 +1,7 @@
 //! One file per command family; each owns its clap arguments and its rendering.
 
 pub mod check;
+pub mod diagnostics;
 pub mod plan;
 pub mod report;
 pub mod run;

@@ -1,1 +1,37 @@
-//! TODO(owner of this module): see HACKING.md.
+//! Text → syntax tree. The pest grammar (`grammar/kcac.pest`), a cheap lexical pre-scan that
+//! bounds nesting before pest recurses, and the builder that turns pest pairs into the
+//! spanned [`ast`] (with a Pratt parser for expressions). Errors are data ([`SyntaxError`]).
+
+pub mod ast;
+mod build;
+mod error;
+mod prescan;
+
+pub use ast::Span;
+pub use error::SyntaxError;
+
+/// Deepest bracket nesting (`(`, `[`, `{` together) a file may use. Bounds the recursion
+/// of the parser, which otherwise overflows the stack on adversarial input.
+pub const MAX_BRACKET_DEPTH: usize = 64;
+/// Deepest expression tree (operators and calls). Keeps every later tree walk shallow and
+/// keeps plans loadable (`serde_json` refuses JSON nested more than 128 levels).
+pub const MAX_EXPR_DEPTH: usize = 48;
+/// Deepest nesting of reward gates (`when` inside `when`, or `else when` chains).
+pub const MAX_GATE_DEPTH: usize = 8;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "grammar/kcac.pest"]
+pub(crate) struct KcacParser;
+
+/// Parse one file's text. On failure returns every syntax error found (at least one).
+pub fn parse(text: &str) -> Result<ast::File, Vec<SyntaxError>> {
+    prescan::prescan(text).map_err(|e| vec![e])?;
+    // Lets pest report the literal tokens (`=`, `{`, ...) it expected, for the messages.
+    pest::set_error_detail(true);
+    let pairs = <KcacParser as pest::Parser<Rule>>::parse(Rule::file, text)
+        .map_err(|e| vec![error::from_pest(&e, text)])?;
+    build::build_file(pairs, text)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,438 @@
+//! `params` sets (known keys, value kinds and ranges) and the `scene` block.
+
+use super::checker::{did_you_mean, Checker};
+use super::diagnostic::Label;
+use super::model::{self, EntCoef, TargetEntropy};
+use crate::syntax::ast::{NumLit, ParamValue};
+use crate::syntax::Span;
+
+pub(crate) const PARAM_KEYS: [&str; 11] = [
+    "learning_rate",
+    "tau",
+    "gamma",
+    "ent_coef",
+    "target_entropy",
+    "batch_size",
+    "buffer_size",
+    "learning_starts",
+    "train_freq",
+    "gradient_steps",
+    "hidden",
+];
+
+const SCENE_KEYS: [&str; 2] = ["physics_hz", "skip_frame"];
+
+/// A whole number in `lo..=hi`, or `None`.
+fn whole(n: &NumLit, lo: f64, hi: f64) -> Option<u64> {
+    let v = n.num.value;
+    (v.fract() == 0.0 && v >= lo && v <= hi).then_some(v as u64)
+}
+
+impl Checker<'_> {
+    fn value_kind(&mut self, file: usize, key: &str, v: &ParamValue, want: &str) {
+        let found = match v {
+            ParamValue::Number(_) => "a number",
+            ParamValue::Auto { .. } => "`auto`",
+            ParamValue::List { .. } => "a list",
+        };
+        self.error(
+            "kcac::params::value",
+            file,
+            v.span(),
+            format!("`{key}` takes {want}, found {found}"),
+            format!("{found} here"),
+        );
+    }
+
+    /// A number in range, or an error at it with `what` as the message.
+    fn number_in(
+        &mut self,
+        file: usize,
+        key: &str,
+        v: &ParamValue,
+        ok: impl Fn(f64) -> bool,
+        what: &str,
+    ) -> Option<crate::num::Num> {
+        match v {
+            ParamValue::Number(n) if ok(n.num.value) => Some(n.num.clone()),
+            ParamValue::Number(n) => {
+                self.range(
+                    file,
+                    n.span,
+                    &format!("`{key}` {what}, found {}", n.num.text),
+                );
+                None
+            }
+            other => {
+                self.value_kind(file, key, other, "a number");
+                None
+            }
+        }
+    }
+
+    fn whole_in(
+        &mut self,
+        file: usize,
+        key: &str,
+        v: &ParamValue,
+        lo: f64,
+        hi: f64,
+        what: &str,
+    ) -> Option<u64> {
+        match v {
+            ParamValue::Number(n) => match whole(n, lo, hi) {
+                Some(x) => Some(x),
+                None => {
+                    self.range(
+                        file,
+                        n.span,
+                        &format!("`{key}` {what}, found {}", n.num.text),
+                    );
+                    None
+                }
+            },
+            other => {
+                self.value_kind(file, key, other, "a whole number");
+                None
+            }
+        }
+    }
+
+    pub(crate) fn params_pass(&mut self) -> Vec<model::ParamSet> {
+        let mut out = Vec::new();
+        for i in 0..self.params.len() {
+            let d = self.params[i];
+            let file = d.file;
+            let mut set = model::ParamSet {
+                name: d.node.name.name.clone(),
+                doc: d.item.doc.clone(),
+                learning_rate: None,
+                tau: None,
+                gamma: None,
+                ent_coef: None,
+                target_entropy: None,
+                batch_size: None,
+                buffer_size: None,
+                learning_starts: None,
+                train_freq: None,
+                gradient_steps: None,
+                hidden: None,
+                keys: Vec::new(),
+                loc: self.loc(file, d.node.name.span),
+            };
+            let mut seen: Vec<(&str, Span)> = Vec::new();
+            let mut batch_at = None;
+            let mut buffer_at = None;
+            for e in &d.node.entries {
+                let key = e.key.name.as_str();
+                if !PARAM_KEYS.contains(&key) {
+                    let help = match did_you_mean(key, &PARAM_KEYS) {
+                        Some(s) => {
+                            format!("did you mean `{s}`? The keys are {}", PARAM_KEYS.join(", "))
+                        }
+                        None => format!("the keys are {}", PARAM_KEYS.join(", ")),
+                    };
+                    self.error(
+                        "kcac::params::unknown_key",
+                        file,
+                        e.key.span,
+                        format!("unknown parameter `{key}`"),
+                        "not a parameter",
+                    )
+                    .help = Some(help);
+                    continue;
+                }
+                if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+                    let first = *first;
+                    self.error(
+                        "kcac::params::duplicate_key",
+                        file,
+                        e.key.span,
+                        format!("`{key}` is set twice"),
+                        "set again here",
+                    )
+                    .secondary
+                    .push(Label {
+                        span: first,
+                        text: "first set here".into(),
+                    });
+                    continue;
+                }
+                seen.push((key, e.key.span));
+                set.keys.push((key.to_string(), self.loc(file, e.span)));
+                let v = &e.value;
+                match key {
+                    "learning_rate" => {
+                        set.learning_rate =
+                            self.number_in(file, key, v, |x| x > 0.0, "must be greater than 0")
+                    }
+                    "tau" => {
+                        set.tau = self.number_in(
+                            file,
+                            key,
+                            v,
+                            |x| x > 0.0 && x <= 1.0,
+                            "must be in (0, 1]",
+                        )
+                    }
+                    "gamma" => {
+                        set.gamma = self.number_in(
+                            file,
+                            key,
+                            v,
+                            |x| x > 0.0 && x < 1.0,
+                            "must be in (0, 1)",
+                        )
+                    }
+                    "ent_coef" => {
+                        set.ent_coef = match v {
+                            ParamValue::Auto { init: None, .. } => {
+                                Some(EntCoef::Auto { init: None })
+                            }
+                            ParamValue::Auto { init: Some(n), .. } if n.num.value > 0.0 => {
+                                Some(EntCoef::Auto {
+                                    init: Some(n.num.clone()),
+                                })
+                            }
+                            ParamValue::Auto { init: Some(n), .. } => {
+                                self.range(
+                                    file,
+                                    n.span,
+                                    &format!(
+                                        "the initial `ent_coef` must be greater than 0, found {}",
+                                        n.num.text
+                                    ),
+                                );
+                                None
+                            }
+                            ParamValue::List { .. } => {
+                                self.value_kind(
+                                    file,
+                                    key,
+                                    v,
+                                    "a number, `auto` or `auto <initial value>`",
+                                );
+                                None
+                            }
+                            ParamValue::Number(_) => self
+                                .number_in(file, key, v, |x| x > 0.0, "must be greater than 0")
+                                .map(EntCoef::Fixed),
+                        }
+                    }
+                    "target_entropy" => {
+                        set.target_entropy = match v {
+                            ParamValue::Auto { init: None, .. } => Some(TargetEntropy::Auto),
+                            ParamValue::Number(n) => Some(TargetEntropy::Value(n.num.clone())),
+                            _ => {
+                                self.value_kind(file, key, v, "`auto` or a number");
+                                None
+                            }
+                        }
+                    }
+                    "batch_size" => {
+                        set.batch_size = self
+                            .whole_in(
+                                file,
+                                key,
+                                v,
+                                1.0,
+                                u32::MAX as f64,
+                                "must be a whole number ≥ 1",
+                            )
+                            .map(|x| x as u32);
+                        batch_at = Some(v.span());
+                    }
+                    "buffer_size" => {
+                        set.buffer_size = self.whole_in(
+                            file,
+                            key,
+                            v,
+                            1.0,
+                            9.007_199_254_740_992e15,
+                            "must be a whole number ≥ 1",
+                        );
+                        buffer_at = Some(v.span());
+                    }
+                    "learning_starts" => {
+                        set.learning_starts = self
+                            .whole_in(
+                                file,
+                                key,
+                                v,
+                                0.0,
+                                u32::MAX as f64,
+                                "must be a whole number ≥ 0",
+                            )
+                            .map(|x| x as u32)
+                    }
+                    "train_freq" => {
+                        set.train_freq = self
+                            .whole_in(
+                                file,
+                                key,
+                                v,
+                                1.0,
+                                u32::MAX as f64,
+                                "must be a whole number ≥ 1",
+                            )
+                            .map(|x| x as u32)
+                    }
+                    "gradient_steps" => {
+                        set.gradient_steps = self
+                            .whole_in(
+                                file,
+                                key,
+                                v,
+                                1.0,
+                                u32::MAX as f64,
+                                "must be a whole number ≥ 1",
+                            )
+                            .map(|x| x as u32)
+                    }
+                    _ => {
+                        set.hidden = match v {
+                            ParamValue::List { items, span } => {
+                                if items.is_empty() {
+                                    self.range(
+                                        file,
+                                        *span,
+                                        "`hidden` lists at least one layer width",
+                                    );
+                                    None
+                                } else {
+                                    let mut widths = Vec::new();
+                                    for n in items {
+                                        match whole(n, 1.0, 65536.0) {
+                                            Some(w) => widths.push(w as u32),
+                                            None => self.range(
+                                                file,
+                                                n.span,
+                                                &format!("a layer width is a whole number in 1..=65536, found {}", n.num.text),
+                                            ),
+                                        }
+                                    }
+                                    (widths.len() == items.len()).then_some(widths)
+                                }
+                            }
+                            _ => {
+                                self.value_kind(
+                                    file,
+                                    key,
+                                    v,
+                                    "a list of layer widths, e.g. `[256, 256]`",
+                                );
+                                None
+                            }
+                        }
+                    }
+                }
+            }
+            if let (Some(b), Some(n), Some(bs), Some(ns)) =
+                (set.batch_size, set.buffer_size, batch_at, buffer_at)
+            {
+                if b as u64 > n {
+                    self.error(
+                        "kcac::value::range",
+                        file,
+                        bs,
+                        format!("`batch_size` {b} is larger than `buffer_size` {n}"),
+                        "batch here",
+                    )
+                    .secondary
+                    .push(Label {
+                        span: ns,
+                        text: "buffer here".into(),
+                    });
+                }
+            }
+            out.push(set);
+        }
+        out
+    }
+
+    pub(crate) fn scene(&mut self) -> model::Scene {
+        let mut scene = model::Scene::default();
+        if self.scenes.len() > 1 {
+            for k in 1..self.scenes.len() {
+                let d = self.scenes[k];
+                let first = self.scenes[0];
+                let mut diag = super::diagnostic::Diagnostic::error(
+                    "kcac::name::duplicate",
+                    "a second `scene` block",
+                )
+                .at(&self.files[d.file], d.node.keyword, "declared again here");
+                if first.file == d.file {
+                    diag = diag.with_label(first.node.keyword, "first declared here");
+                } else {
+                    let f = &self.files[first.file];
+                    let (line, col) = f.line_col(first.node.keyword.start);
+                    diag = diag.with_help(format!(
+                        "the first is at {}:{line}:{col}; a program has one scene",
+                        f.name()
+                    ));
+                }
+                self.push(diag);
+            }
+        }
+        let Some(&d) = self.scenes.first() else {
+            return scene;
+        };
+        scene.loc = Some(self.loc(d.file, d.node.keyword));
+        let mut seen: Vec<(&str, Span)> = Vec::new();
+        for s in &d.node.settings {
+            let key = s.key.name.as_str();
+            if !SCENE_KEYS.contains(&key) {
+                let help = match did_you_mean(key, &SCENE_KEYS) {
+                    Some(k) => {
+                        format!("did you mean `{k}`? The settings are physics_hz and skip_frame")
+                    }
+                    None => "the settings are physics_hz and skip_frame".into(),
+                };
+                self.error(
+                    "kcac::scene::unknown_key",
+                    d.file,
+                    s.key.span,
+                    format!("unknown scene setting `{key}`"),
+                    "not a setting",
+                )
+                .help = Some(help);
+                continue;
+            }
+            if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+                let first = *first;
+                self.error(
+                    "kcac::params::duplicate_key",
+                    d.file,
+                    s.key.span,
+                    format!("`{key}` is set twice"),
+                    "set again here",
+                )
+                .secondary
+                .push(Label {
+                    span: first,
+                    text: "first set here".into(),
+                });
+                continue;
+            }
+            seen.push((key, s.key.span));
+            let (hi, what) = if key == "physics_hz" {
+                (100_000.0, "in 1..=100000")
+            } else {
+                (1000.0, "in 1..=1000")
+            };
+            match whole(&s.value, 1.0, hi) {
+                Some(v) if key == "physics_hz" => scene.physics_hz = v as u32,
+                Some(v) => scene.skip_frame = v as u32,
+                None => self.range(
+                    d.file,
+                    s.value.span,
+                    &format!(
+                        "`{key}` is a whole number {what}, found {}",
+                        s.value.num.text
+                    ),
+                ),
+            }
+        }
+        scene
+    }
+}
