@@ -1,1 +1,43 @@
-//! TODO(owner of this module): see HACKING.md.
+//! Running a plan: for each seed, the stages in order (the paper's Table 1), each stage's
+//! task environment driving a learner with the stage's parameters, transitions exactly as the
+//! plan says, the plan's transfer at each boundary, and everything logged so that a run can
+//! be interrupted, resumed and reported.
+//!
+//! The executor ([`executor`]) talks to the learner through [`Agent`] and to the world
+//! through [`TrainingEnv`], so it is tested with small fakes; `backends` adapts the real
+//! SAC learner and the TriFinger task environment to those traits.
+//!
+//! Layout of a run directory (see `docs/running.md`):
+//!
+//! ```text
+//! RUN_DIR/plan.json                     the exact plan run (seeds included)
+//! RUN_DIR/seed_<s>/episodes.csv         one row per training episode
+//! RUN_DIR/seed_<s>/evals.csv            one row per deterministic evaluation episode
+//! RUN_DIR/seed_<s>/events.jsonl         stage starts, transitions, checkpoints, errors
+//! RUN_DIR/seed_<s>/checkpoints/latest/  everything needed to resume
+//! RUN_DIR/seed_<s>/checkpoints/stage_<k>_<task>/weights.safetensors  weights at stage end
+//! ```
+
+mod agent;
+mod checkpoint;
+mod error;
+pub mod executor;
+mod files;
+mod layout;
+mod logs;
+mod params;
+mod progress;
+mod seeds;
+mod signal;
+mod transition;
+
+pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, LearnStats, TrainingEnv};
+pub use error::RunError;
+pub use executor::{run, CheckpointEvery, RunOptions, RunSummary, SeedOutcome, StopAt};
+pub use layout::{RunDir, EPISODES_CSV, EVALS_CSV, EVENTS_JSONL, PLAN_JSON};
+pub use logs::{component_column, EPISODE_TIMING_COLUMNS};
+pub use params::sac_config;
+pub use progress::Progress;
+pub use seeds::{episode_seed, eval_seed};
+pub use signal::StopFlag;
+pub use transition::{Fired, TransitionTracker};

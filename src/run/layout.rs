@@ -1,0 +1,186 @@
+//! Where a run's files live, and whether an output directory may take this run.
+
+use super::error::RunError;
+use super::files;
+use crate::plan::Plan;
+use serde_json::Value;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+pub const PLAN_JSON: &str = "plan.json";
+pub const EPISODES_CSV: &str = "episodes.csv";
+pub const EVALS_CSV: &str = "evals.csv";
+pub const EVENTS_JSONL: &str = "events.jsonl";
+
+/// A run directory: `plan.json` and one `seed_<s>/` per seed.
+#[derive(Debug, Clone)]
+pub struct RunDir {
+    root: PathBuf,
+}
+
+/// What [`RunDir::prepare`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Prepared {
+    /// A new run (the directory was absent, empty, or cleared by `--force`).
+    Fresh,
+    /// The directory holds a run of the same plan, to be continued.
+    Resume,
+}
+
+impl RunDir {
+    pub fn new(root: impl Into<PathBuf>) -> RunDir {
+        RunDir { root: root.into() }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn plan_path(&self) -> PathBuf {
+        self.root.join(PLAN_JSON)
+    }
+
+    pub fn seed_dir(&self, seed: u64) -> PathBuf {
+        self.root.join(format!("seed_{seed}"))
+    }
+
+    pub fn episodes(&self, seed: u64) -> PathBuf {
+        self.seed_dir(seed).join(EPISODES_CSV)
+    }
+
+    pub fn evals(&self, seed: u64) -> PathBuf {
+        self.seed_dir(seed).join(EVALS_CSV)
+    }
+
+    pub fn events(&self, seed: u64) -> PathBuf {
+        self.seed_dir(seed).join(EVENTS_JSONL)
+    }
+
+    pub fn checkpoints(&self, seed: u64) -> PathBuf {
+        self.seed_dir(seed).join("checkpoints")
+    }
+
+    /// Weights at the end of stage `stage` (1-based).
+    pub fn stage_weights(&self, seed: u64, stage: usize, task: &str) -> PathBuf {
+        self.checkpoints(seed).join(format!("stage_{stage}_{task}"))
+    }
+
+    /// Check that this directory may hold `plan`, and set it up.
+    ///
+    /// - absent or empty: a fresh run (`plan.json` written);
+    /// - holds the same plan (`source` aside: the same curriculum compiled from another
+    ///   working directory is the same run): continued with `resume`, refused without
+    ///   (unless `force`);
+    /// - holds a different plan, or unrelated files: refused unless `force`, which removes
+    ///   the previous run's files (`plan.json`, `seed_*/`, `report/`) and nothing else.
+    pub fn prepare(&self, plan: &Plan, resume: bool, force: bool) -> Result<Prepared, RunError> {
+        let root = &self.root;
+        if root.exists() && !root.is_dir() {
+            return Err(RunError::io(
+                "use as the output directory",
+                root,
+                std::io::Error::new(std::io::ErrorKind::Other, "it is not a directory"),
+            ));
+        }
+        let entries: Vec<PathBuf> = match fs::read_dir(root) {
+            Ok(rd) => rd.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+            Err(_) => Vec::new(),
+        };
+        if !entries.is_empty() {
+            let existing = self.plan_path();
+            let verdict: Result<(), RunError> = if existing.exists() {
+                match fs::read(&existing)
+                    .map_err(|e| e.to_string())
+                    .and_then(|b| serde_json::from_slice::<Value>(&b).map_err(|e| e.to_string()))
+                {
+                    Ok(old) => match plan_difference(&old, plan) {
+                        None if resume && !force => return Ok(Prepared::Resume),
+                        None => Err(RunError::AlreadyStarted { dir: root.clone() }),
+                        Some(differs) => Err(RunError::DifferentRun {
+                            dir: root.clone(),
+                            differs,
+                        }),
+                    },
+                    Err(e) => Err(RunError::DifferentRun {
+                        dir: root.clone(),
+                        differs: format!("its plan.json cannot be read: {e}"),
+                    }),
+                }
+            } else {
+                Err(RunError::NotARunDir { dir: root.clone() })
+            };
+            match verdict {
+                Err(e) if !force => return Err(e),
+                _ => self.clear(&entries)?,
+            }
+        }
+        files::create_dir_all(root)?;
+        let json = plan_json(plan)?;
+        files::write_atomic(&self.plan_path(), json.as_bytes())?;
+        Ok(Prepared::Fresh)
+    }
+
+    fn clear(&self, entries: &[PathBuf]) -> Result<(), RunError> {
+        for p in entries {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            let ours = name == PLAN_JSON || name == "report" || name.starts_with("seed_");
+            if !ours {
+                continue;
+            }
+            let r = if p.is_dir() {
+                fs::remove_dir_all(p)
+            } else {
+                fs::remove_file(p)
+            };
+            r.map_err(|e| RunError::io("remove", p, e))?;
+        }
+        Ok(())
+    }
+}
+
+/// The plan as written to `plan.json`.
+pub fn plan_json(plan: &Plan) -> Result<String, RunError> {
+    let mut s = serde_json::to_string_pretty(plan).map_err(|e| RunError::Plan(e.to_string()))?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// `None` when two plans describe the same run; else which parts differ, for people.
+///
+/// Compared as JSON values (numbers by value), leaving out `source`: the same curriculum
+/// compiled from another working directory, or after editing a comment, is the same run.
+fn plan_difference(old: &Value, new: &Plan) -> Option<String> {
+    let new = match serde_json::to_value(new) {
+        Ok(v) => v,
+        Err(e) => return Some(format!("this plan cannot be serialised: {e}")),
+    };
+    let (Value::Object(a), Value::Object(b)) = (old, &new) else {
+        return Some("its plan.json is not a JSON object".into());
+    };
+    if a.get("curriculum") != b.get("curriculum") {
+        return Some(format!(
+            "curriculum {} there, {} here",
+            a.get("curriculum").unwrap_or(&Value::Null),
+            b.get("curriculum").unwrap_or(&Value::Null)
+        ));
+    }
+    let differing: Vec<&str> = a
+        .iter()
+        .filter(|(k, v)| k.as_str() != "source" && b.get(k.as_str()) != Some(v))
+        .map(|(k, _)| k.as_str())
+        .chain(
+            b.keys()
+                .filter(|k| !a.contains_key(k.as_str()))
+                .map(|k| k.as_str()),
+        )
+        .collect();
+    match differing.as_slice() {
+        [] => None,
+        ["seeds"] => Some(format!(
+            "seeds {} there, {} here",
+            a.get("seeds").unwrap_or(&Value::Null),
+            b.get("seeds").unwrap_or(&Value::Null)
+        )),
+        _ => Some(format!("the plans differ in: {}", differing.join(", "))),
+    }
+}
