@@ -29,15 +29,14 @@ impl fmt::Display for AgentError {
 
 impl std::error::Error for AgentError {}
 
-/// What one `observe` call did (zero updates while the learner is still collecting).
+/// The learner's latest training figures, logged once per episode.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LearnStats {
-    /// Gradient updates performed by this call.
-    pub updates: u32,
-    /// Losses and α of the last update of this call (meaningful when `updates > 0`).
-    pub critic_loss: f64,
-    pub actor_loss: f64,
-    pub alpha: f64,
+pub struct TrainingStats {
+    /// Losses of the latest gradient update (`None` before the first).
+    pub critic_loss: Option<f64>,
+    pub actor_loss: Option<f64>,
+    /// The current entropy coefficient.
+    pub alpha: Option<f64>,
 }
 
 /// A learner the executor can drive: act, learn from a transition, change stage, save and
@@ -45,6 +44,7 @@ pub struct LearnStats {
 /// influences later behaviour (weights, targets, optimizer state, α, replay buffer, random
 /// state, counters) so that a resumed run reproduces an uninterrupted one.
 pub trait Agent {
+    /// Choose an action for `obs`; `observe` then returns the gradient updates it ran.
     fn act(&mut self, obs: &[f32], mode: ActMode, action: &mut [f32]) -> Result<(), AgentError>;
     fn observe(
         &mut self,
@@ -53,7 +53,9 @@ pub trait Agent {
         reward: f64,
         next_obs: &[f32],
         terminated: bool,
-    ) -> Result<LearnStats, AgentError>;
+    ) -> Result<usize, AgentError>;
+    /// The latest losses and α (called at episode ends).
+    fn training_stats(&self) -> Result<TrainingStats, AgentError>;
     /// Start a new stage with `config`, keeping what `transfer` says and resetting the rest.
     fn switch_stage(&mut self, config: &SacConfig, transfer: &Transfer) -> Result<(), AgentError>;
     fn save_checkpoint(&self, dir: &Path) -> Result<(), AgentError>;

@@ -1,7 +1,7 @@
 //! The stage executor: for each seed, every stage of the plan in order, transitions and
 //! transfer exactly as planned, logs, evaluations, checkpoints, interruption and resume.
 
-use super::agent::{ActMode, Agent, AgentFactory, EnvFactory, LearnStats, TrainingEnv};
+use super::agent::{ActMode, Agent, AgentFactory, EnvFactory, TrainingEnv};
 use super::checkpoint::{
     self, AfterEpisode, LogLengths, PartialEpisode, SeedState, CHECKPOINT_FORMAT,
 };
@@ -318,9 +318,6 @@ struct EpisodeAcc {
     success_sum: f64,
     success_max: f64,
     updates: u64,
-    critic_loss: f64,
-    actor_loss: f64,
-    alpha: f64,
     env_s: f64,
     act_s: f64,
     learn_s: f64,
@@ -330,9 +327,6 @@ impl EpisodeAcc {
     fn new() -> EpisodeAcc {
         EpisodeAcc {
             success_max: f64::NEG_INFINITY,
-            critic_loss: f64::NAN,
-            actor_loss: f64::NAN,
-            alpha: f64::NAN,
             ..Default::default()
         }
     }
@@ -343,15 +337,6 @@ impl EpisodeAcc {
         self.success_last = success;
         self.success_sum += success;
         self.success_max = self.success_max.max(success);
-    }
-
-    fn add_learning(&mut self, stats: &LearnStats) {
-        if stats.updates > 0 {
-            self.updates += stats.updates as u64;
-            self.critic_loss = stats.critic_loss;
-            self.actor_loss = stats.actor_loss;
-            self.alpha = stats.alpha;
-        }
     }
 
     fn success(&self, reduce: Reduce) -> f64 {
@@ -795,9 +780,6 @@ impl<'a> Worker<'a> {
         if let Some((partial, actions)) = self.replay.take() {
             self.replay_partial(&partial, &actions, &mut acc, stage_episode)?;
             acc.updates = partial.updates;
-            acc.critic_loss = partial.critic_loss;
-            acc.actor_loss = partial.actor_loss;
-            acc.alpha = partial.alpha;
             acc.env_s = partial.env_s;
             acc.act_s = partial.act_s;
             acc.learn_s = partial.learn_s;
@@ -813,9 +795,6 @@ impl<'a> Worker<'a> {
                     steps: acc.steps,
                     episode_return: acc.episode_return,
                     updates: acc.updates,
-                    critic_loss: acc.critic_loss,
-                    actor_loss: acc.actor_loss,
-                    alpha: acc.alpha,
                     env_s: acc.env_s,
                     act_s: acc.act_s,
                     learn_s: acc.learn_s,
@@ -861,7 +840,7 @@ impl<'a> Worker<'a> {
             acc.add_step(step.reward, self.env.success());
             self.add_contributions();
             let t = Instant::now();
-            let stats = self
+            let updates = self
                 .agent
                 .observe(
                     &self.obs,
@@ -872,7 +851,7 @@ impl<'a> Worker<'a> {
                 )
                 .map_err(agent_err("learning"))?;
             acc.learn_s += t.elapsed().as_secs_f64();
-            acc.add_learning(&stats);
+            acc.updates += updates as u64;
             self.actions.extend_from_slice(&self.action);
             std::mem::swap(&mut self.obs, &mut self.next_obs);
             self.state.env_steps += 1;
@@ -895,6 +874,10 @@ impl<'a> Worker<'a> {
         if ended != "env_error" {
             self.state.env_error_streak = 0;
         }
+        let stats = self
+            .agent
+            .training_stats()
+            .map_err(agent_err("training figures"))?;
         let success = acc.success(task.success.reduce);
         let row = EpisodeRow {
             seed: self.seed,
@@ -909,9 +892,9 @@ impl<'a> Worker<'a> {
             ended,
             components: &self.component_sums,
             updates: acc.updates,
-            critic_loss: acc.critic_loss,
-            actor_loss: acc.actor_loss,
-            alpha: acc.alpha,
+            critic_loss: stats.critic_loss.unwrap_or(f64::NAN),
+            actor_loss: stats.actor_loss.unwrap_or(f64::NAN),
+            alpha: stats.alpha.unwrap_or(f64::NAN),
             env_s: acc.env_s,
             act_s: acc.act_s,
             learn_s: acc.learn_s,

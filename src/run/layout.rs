@@ -115,7 +115,7 @@ impl RunDir {
             }
         }
         files::create_dir_all(root)?;
-        let json = plan_json(plan)?;
+        let json = crate::plan::plan_to_json(plan);
         files::write_atomic(&self.plan_path(), json.as_bytes())?;
         Ok(Prepared::Fresh)
     }
@@ -136,13 +136,6 @@ impl RunDir {
         }
         Ok(())
     }
-}
-
-/// The plan as written to `plan.json`.
-pub fn plan_json(plan: &Plan) -> Result<String, RunError> {
-    let mut s = serde_json::to_string_pretty(plan).map_err(|e| RunError::Plan(e.to_string()))?;
-    s.push('\n');
-    Ok(s)
 }
 
 /// `None` when two plans describe the same run; else which parts differ, for people.

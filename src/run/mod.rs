@@ -19,6 +19,7 @@
 //! ```
 
 mod agent;
+pub mod backends;
 mod checkpoint;
 mod error;
 pub mod executor;
@@ -31,7 +32,7 @@ mod seeds;
 mod signal;
 mod transition;
 
-pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, LearnStats, TrainingEnv};
+pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};
 pub use error::RunError;
 pub use executor::{run, CheckpointEvery, RunOptions, RunSummary, SeedOutcome, StopAt};
 pub use layout::{RunDir, EPISODES_CSV, EVALS_CSV, EVENTS_JSONL, PLAN_JSON};

@@ -7,7 +7,7 @@ use kcac::num::Num;
 use kcac::plan::*;
 use kcac::reward::{Expr, RewardItem};
 use kcac::rl::SacConfig;
-use kcac::run::{ActMode, Agent, AgentError, LearnStats, TrainingEnv};
+use kcac::run::{ActMode, Agent, AgentError, TrainingEnv, TrainingStats};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
@@ -263,6 +263,7 @@ pub struct FakeAgent {
     rng: u64,
     lr: f64,
     updates: u64,
+    last_reward: f64,
     #[serde(skip)]
     calls: Option<CallLog>,
     seed: u64,
@@ -290,6 +291,7 @@ impl FakeAgent {
             rng,
             lr: config.learning_rate,
             updates: 0,
+            last_reward: 0.0,
             calls,
             seed,
         }
@@ -315,18 +317,21 @@ impl Agent for FakeAgent {
         reward: f64,
         _next: &[f32],
         _terminated: bool,
-    ) -> Result<LearnStats, AgentError> {
+    ) -> Result<usize, AgentError> {
         for a in 0..ACT {
             for i in 0..OBS {
                 self.w[a * OBS + i] += self.lr * reward * action[a] as f64 * obs[i] as f64;
             }
         }
         self.updates += 1;
-        Ok(LearnStats {
-            updates: 1,
-            critic_loss: reward.abs(),
-            actor_loss: -reward,
-            alpha: self.lr,
+        self.last_reward = reward;
+        Ok(1)
+    }
+    fn training_stats(&self) -> Result<TrainingStats, AgentError> {
+        Ok(TrainingStats {
+            critic_loss: Some(self.last_reward.abs()),
+            actor_loss: Some(-self.last_reward),
+            alpha: Some(self.lr),
         })
     }
     fn switch_stage(&mut self, config: &SacConfig, transfer: &Transfer) -> Result<(), AgentError> {
