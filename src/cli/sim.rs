@@ -1,11 +1,193 @@
+//! `kcacc sim`: one episode of a plan task in the built-in simulator with a fixed policy.
+
+use kcac::env::Env;
+use kcac::plan::Plan;
+use kcac::reward::overlap_fraction;
+use kcac::run::task_env::TaskEnv;
+use kcac::sim::ScriptedController;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Policy {
+    /// Inverse-kinematics script: grasp block_2, lift it, put it on block_1.
+    Scripted,
+    /// Uniform random actions in [-1, 1] (seeded).
+    Random,
+    /// The all-zero action (every joint at the middle of its range).
+    Zero,
+}
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Inputs.
-    pub files: Vec<std::path::PathBuf>,
+    /// A plan (.json, from `kcacc plan`) or a curriculum file (.kcac).
+    pub file: PathBuf,
+    /// The task to run.
+    #[arg(long)]
+    pub task: String,
+    #[arg(long, value_enum, default_value = "scripted")]
+    pub policy: Policy,
+    /// Control steps to run (default and maximum: the task's episode length).
+    #[arg(long)]
+    pub steps: Option<u32>,
+    /// Reset seed (placement jitter; the random policy's actions).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write one JSON line per control step to this file.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
 }
 
-pub fn run(_args: Args) -> ExitCode {
-    super::not_built("sim")
+fn load_plan(path: &Path) -> Result<Plan, String> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("json") => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            let plan: Plan = serde_json::from_str(&text)
+                .map_err(|e| format!("{} is not a valid plan: {e}", path.display()))?;
+            if plan.kcac_plan != kcac::plan::PLAN_VERSION {
+                return Err(format!(
+                    "{} has plan version {}, this build reads version {}",
+                    path.display(),
+                    plan.kcac_plan,
+                    kcac::plan::PLAN_VERSION
+                ));
+            }
+            Ok(plan)
+        }
+        Some("kcac") => Err(format!(
+            "{}: compiling .kcac files is not available in this build yet; pass a plan .json",
+            path.display()
+        )),
+        _ => Err(format!(
+            "{}: expected a .json plan or a .kcac file",
+            path.display()
+        )),
+    }
+}
+
+pub fn run(args: Args) -> ExitCode {
+    let plan = match load_plan(&args.file) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut env = match TaskEnv::new(&plan, &args.task) {
+        Ok(env) => env,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    match episode(&mut env, &args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
+    let mut trace = match &args.trace {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .map_err(|e| format!("cannot create {}: {e}", path.display()))?,
+        )),
+        None => None,
+    };
+    let steps = args
+        .steps
+        .unwrap_or(env.episode_steps())
+        .min(env.episode_steps());
+    let mut obs = vec![0.0f32; env.observation_dim()];
+    let mut action = vec![0.0f32; env.action_dim()];
+    env.reset(args.seed, &mut obs).map_err(|e| e.to_string())?;
+    let mut scripted = ScriptedController::new(Default::default(), env.control_dt());
+    // A stream of its own so the actions do not depend on how many draws the reset made.
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x5eed_0f_a11_ac7);
+    let names: Vec<String> = env.component_names().to_vec();
+    let mut sums = vec![0.0; names.len()];
+    let mut total = 0.0;
+    let mut taken = 0;
+    for _ in 0..steps {
+        match args.policy {
+            Policy::Scripted => scripted.act(env.observables(), &mut action),
+            Policy::Random => action
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-1.0..=1.0)),
+            Policy::Zero => action.iter_mut().for_each(|a| *a = 0.0),
+        }
+        let step = env
+            .step(&action, &mut obs)
+            .map_err(|e| format!("step {}: {e}", taken + 1))?;
+        taken += 1;
+        total += step.reward;
+        for (s, c) in sums.iter_mut().zip(env.contributions()) {
+            *s += c;
+        }
+        if let Some(w) = trace.as_mut() {
+            let o = env.observables();
+            let contributions: serde_json::Map<String, serde_json::Value> = names
+                .iter()
+                .zip(env.contributions())
+                .map(|(n, c)| (n.clone(), serde_json::json!(c)))
+                .collect();
+            let line = serde_json::json!({
+                "step": taken,
+                "time": o.time,
+                "action": action,
+                "reward": step.reward,
+                "contributions": contributions,
+                "success": env.success(),
+                "tips": o.tips,
+                "joint_positions": o.joint_positions,
+                "block_1": o.blocks[0].position,
+                "block_2": o.blocks[1].position,
+                "phase": if args.policy == Policy::Scripted { format!("{:?}", scripted.phase()) } else { String::new() },
+            });
+            writeln!(w, "{line}").map_err(|e| format!("writing the trace: {e}"))?;
+        }
+        if step.truncated || step.terminated {
+            break;
+        }
+    }
+    if let Some(mut w) = trace {
+        w.flush().map_err(|e| format!("writing the trace: {e}"))?;
+    }
+    let o = env.observables();
+    println!(
+        "task {}  policy {:?}  seed {}  steps {taken}  ({:.2} s simulated)",
+        env.task_name(),
+        args.policy,
+        args.seed,
+        o.time
+    );
+    println!("reward per component (episode sum):");
+    let width = names.iter().map(|n| n.len()).max().unwrap_or(0).max(6);
+    for (n, s) in names.iter().zip(&sums) {
+        println!("  {n:<width$}  {s:>12.6}");
+    }
+    println!("  {:<width$}  {total:>12.6}", "return");
+    println!("final success {:.4}", env.success());
+    println!(
+        "final overlap  block_1/goal_1 {:.4}  block_2/goal_2 {:.4}",
+        overlap_fraction(&o.blocks[0], &o.goals[0]),
+        overlap_fraction(&o.blocks[1], &o.goals[1])
+    );
+    let p = |v: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2]);
+    println!(
+        "final block_1 {}  block_2 {}",
+        p(o.blocks[0].position),
+        p(o.blocks[1].position)
+    );
+    if args.policy == Policy::Scripted {
+        println!("scripted phase at the end: {:?}", scripted.phase());
+    }
+    Ok(())
 }

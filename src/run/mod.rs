@@ -30,6 +30,7 @@ mod params;
 mod progress;
 mod seeds;
 mod signal;
+pub mod task_env;
 mod transition;
 
 pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};

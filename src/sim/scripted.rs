@@ -1,0 +1,498 @@
+//! A scripted controller that picks block_2 up and stacks it on block_1.
+//!
+//! It reads the same [`Observables`] a reward does, plans fingertip positions in Cartesian
+//! space and turns them into joint targets with the fingertip inverse kinematics of
+//! [`super::robot`], offset by the gravity torque the PD must hold (the PD has no integral
+//! term). The grasp is a three-point pinch: one finger on one face of the block, the other
+//! two side by side on the opposite face, chosen among all 24 assignments as the one every
+//! fingertip can reach at the block, lifted, and above block_1.
+
+use super::layout::BLOCK_SIZE;
+use super::robot::{self, FINGERS, JOINTS, TIP_RADIUS};
+use crate::reward::Observables;
+
+/// What the controller is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Lift the fingertips to a safe height.
+    Rise,
+    /// Move the open fingertips above block_2.
+    Above,
+    /// Lower them beside block_2.
+    Descend,
+    /// Close the pinch.
+    Squeeze,
+    /// Lift block_2 above block_1's top.
+    Lift,
+    /// Carry it over block_1.
+    Carry,
+    /// Put it down on block_1.
+    Lower,
+    /// Open the pinch.
+    Release,
+    /// Move the fingertips up and away.
+    Retreat,
+    /// Stay where it is: done.
+    Hold,
+    /// No grasp is reachable from here.
+    Stuck,
+}
+
+/// Distances and speeds of the script (m, m/s, s).
+#[derive(Debug, Clone, Copy)]
+pub struct ScriptParams {
+    /// Gap between a fingertip's surface and the block face before closing.
+    pub open_gap: f64,
+    /// How far inside the face the closed fingertip is commanded (sets the squeeze force).
+    pub squeeze_depth: f64,
+    /// Half the distance between the two fingers on the same face.
+    pub pair_spread: f64,
+    /// Clearance above obstacles when moving over them.
+    pub clearance: f64,
+    /// Fingertip speed for free motion and for carrying.
+    pub free_speed: f64,
+    pub carry_speed: f64,
+    /// Time to hold the closed pinch before lifting, and to settle after placing.
+    pub squeeze_dwell: f64,
+    pub place_dwell: f64,
+    /// Grasp attempts before giving up.
+    pub attempts: u32,
+}
+
+impl Default for ScriptParams {
+    fn default() -> Self {
+        ScriptParams {
+            open_gap: 0.02,
+            squeeze_depth: 0.012,
+            pair_spread: 0.017,
+            clearance: 0.03,
+            free_speed: 0.25,
+            carry_speed: 0.08,
+            squeeze_dwell: 0.25,
+            place_dwell: 0.3,
+            attempts: 3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Grasp {
+    /// Fingertip offsets from the block centre, open and closed.
+    open: [[f64; 3]; FINGERS],
+    closed: [[f64; 3]; FINGERS],
+}
+
+/// The pick-and-stack script. Call [`ScriptedController::act`] once per control step.
+#[derive(Debug, Clone)]
+pub struct ScriptedController {
+    params: ScriptParams,
+    control_dt: f64,
+    phase: Phase,
+    phase_time: f64,
+    attempts: u32,
+    grasp: Grasp,
+    /// Commanded fingertip positions (rate-limited toward each phase's goal).
+    tips_cmd: [[f64; 3]; FINGERS],
+    /// Goal fingertip positions of the current phase.
+    tips_goal: [[f64; 3]; FINGERS],
+    /// Commanded centre of the grasp while holding the block.
+    centre: [f64; 3],
+    /// Correction learned while carrying: where to command the grasp so the block ends
+    /// up where it should (gravity sag, slip).
+    bias: [f64; 3],
+    /// IK seeds: the last solution per finger.
+    q_seed: [f64; JOINTS],
+    /// Height of block_1's centre when the grasp was planned (block_1 rises with a bad
+    /// grasp; the carry height must not follow it).
+    base_z: f64,
+    started: bool,
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = sub(a, b);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// Distance from point `p` to a block (treated as yawed only, which is how blocks rest).
+fn box_distance(b: &crate::reward::BlockState, p: [f64; 3]) -> f64 {
+    let yaw = yaw_of(b.orientation);
+    let d = sub(p, b.position);
+    let (s, c) = yaw.sin_cos();
+    let local = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
+    let mut sq = 0.0;
+    for a in 0..3 {
+        let out = (local[a].abs() - b.size[a] / 2.0).max(0.0);
+        sq += out * out;
+    }
+    sq.sqrt()
+}
+
+fn yaw_of(q: [f64; 4]) -> f64 {
+    let [x, y, z, w] = q;
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+}
+
+/// Move `from` toward `to` by at most `step`.
+fn approach(from: [f64; 3], to: [f64; 3], step: f64) -> [f64; 3] {
+    let d = dist(from, to);
+    if d <= step || d == 0.0 {
+        to
+    } else {
+        let s = step / d;
+        [
+            from[0] + (to[0] - from[0]) * s,
+            from[1] + (to[1] - from[1]) * s,
+            from[2] + (to[2] - from[2]) * s,
+        ]
+    }
+}
+
+impl Default for ScriptedController {
+    fn default() -> Self {
+        ScriptedController::new(ScriptParams::default(), 3.0 / 250.0)
+    }
+}
+
+impl ScriptedController {
+    /// A controller acting every `control_dt` seconds.
+    pub fn new(params: ScriptParams, control_dt: f64) -> Self {
+        ScriptedController {
+            params,
+            control_dt,
+            phase: Phase::Rise,
+            phase_time: 0.0,
+            attempts: 0,
+            grasp: Grasp::default(),
+            tips_cmd: [[0.0; 3]; FINGERS],
+            tips_goal: [[0.0; 3]; FINGERS],
+            centre: [0.0; 3],
+            bias: [0.0; 3],
+            q_seed: [0.0; JOINTS],
+            base_z: BLOCK_SIZE / 2.0,
+            started: false,
+        }
+    }
+
+    /// Start over (call at every episode reset).
+    pub fn reset(&mut self) {
+        *self = ScriptedController::new(self.params, self.control_dt);
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    fn enter(&mut self, phase: Phase) {
+        self.phase = phase;
+        self.phase_time = 0.0;
+    }
+
+    /// Write the next action (9 values in [-1, 1]) for the state `o`.
+    pub fn act(&mut self, o: &Observables, action: &mut [f32]) {
+        if !self.started {
+            self.started = true;
+            self.tips_cmd = o.tips;
+            self.q_seed = o.joint_positions;
+            self.start_rise(o);
+        }
+        self.phase_time += self.control_dt;
+        let speed = self.update_goal(o);
+        let step = speed * self.control_dt;
+        for i in 0..FINGERS {
+            self.tips_cmd[i] = approach(self.tips_cmd[i], self.tips_goal[i], step);
+        }
+        self.write_action(action);
+    }
+
+    fn start_rise(&mut self, o: &Observables) {
+        self.enter(Phase::Rise);
+        let z = self.safe_height(o);
+        for i in 0..FINGERS {
+            self.tips_goal[i] = [o.tips[i][0], o.tips[i][1], z.max(o.tips[i][2])];
+        }
+    }
+
+    /// Height at which open fingertips pass over both blocks.
+    fn safe_height(&self, o: &Observables) -> f64 {
+        let top = o
+            .blocks
+            .iter()
+            .map(|b| b.position[2] + BLOCK_SIZE / 2.0)
+            .fold(0.0, f64::max);
+        top + self.params.clearance + TIP_RADIUS
+    }
+
+    fn reached(&self) -> bool {
+        (0..FINGERS).all(|i| dist(self.tips_cmd[i], self.tips_goal[i]) < 1e-9)
+    }
+
+    fn set_goal_around(&mut self, centre: [f64; 3], closed: bool) {
+        for i in 0..FINGERS {
+            let off = if closed {
+                self.grasp.closed[i]
+            } else {
+                self.grasp.open[i]
+            };
+            self.tips_goal[i] = add(centre, off);
+        }
+    }
+
+    /// Advance the phase machine; set `tips_goal`; return the fingertip speed to use.
+    fn update_goal(&mut self, o: &Observables) -> f64 {
+        let p = self.params;
+        let block = o.blocks[1].position;
+        let base = o.blocks[0].position;
+        let stack_z = self.base_z + BLOCK_SIZE + 0.002;
+        let carry_z = self.base_z + BLOCK_SIZE + p.clearance;
+        match self.phase {
+            Phase::Rise => {
+                if self.reached() {
+                    match self.plan_grasp(o) {
+                        Some(g) => {
+                            self.grasp = g;
+                            self.base_z = base[2];
+                            self.enter(Phase::Above);
+                            let z = self.safe_height(o);
+                            self.set_goal_around([block[0], block[1], z], false);
+                        }
+                        None => self.enter(Phase::Stuck),
+                    }
+                }
+                p.free_speed
+            }
+            Phase::Above => {
+                if self.reached() {
+                    self.enter(Phase::Descend);
+                    self.centre = block;
+                    self.set_goal_around(block, false);
+                }
+                p.free_speed
+            }
+            Phase::Descend => {
+                if self.reached() {
+                    self.enter(Phase::Squeeze);
+                    self.set_goal_around(self.centre, true);
+                }
+                p.free_speed
+            }
+            Phase::Squeeze => {
+                if self.reached() && self.phase_time > p.squeeze_dwell + 0.2 {
+                    self.enter(Phase::Lift);
+                    self.bias = [0.0; 3];
+                }
+                p.carry_speed * 0.5
+            }
+            Phase::Lift => {
+                let target = [self.centre[0], self.centre[1], carry_z];
+                self.follow(o, target, false);
+                let lifted = block[2] > carry_z - 0.01;
+                if lifted && self.phase_time > 0.3 {
+                    self.enter(Phase::Carry);
+                } else if self.phase_time > 3.0 || block[2] < 0.02 {
+                    self.retry(o);
+                }
+                p.carry_speed
+            }
+            Phase::Carry => {
+                let target = [base[0], base[1], carry_z];
+                self.follow(o, target, true);
+                let err_xy = (block[0] - base[0]).hypot(block[1] - base[1]);
+                if err_xy < 0.003 && self.phase_time > 0.3 {
+                    self.enter(Phase::Lower);
+                } else if block[2] < carry_z - 0.03 || self.phase_time > 6.0 {
+                    self.retry(o);
+                }
+                p.carry_speed
+            }
+            Phase::Lower => {
+                let target = [base[0], base[1], stack_z];
+                self.follow(o, target, true);
+                let err = dist(block, [base[0], base[1], self.base_z + BLOCK_SIZE]);
+                if (err < 0.004 && self.phase_time > p.place_dwell) || self.phase_time > 4.0 {
+                    self.enter(Phase::Release);
+                    self.set_goal_around(self.centre, false);
+                }
+                p.carry_speed * 0.5
+            }
+            Phase::Release => {
+                if self.reached() && self.phase_time > 0.2 {
+                    self.enter(Phase::Retreat);
+                    for i in 0..FINGERS {
+                        self.tips_goal[i] = add(self.tips_cmd[i], [0.0, 0.0, 0.06]);
+                    }
+                }
+                p.carry_speed * 0.5
+            }
+            Phase::Retreat => {
+                if self.reached() {
+                    self.enter(Phase::Hold);
+                }
+                p.carry_speed
+            }
+            Phase::Hold | Phase::Stuck => p.free_speed,
+        }
+    }
+
+    /// Command the grasp centre so that the block goes to `target`, learning a bias from
+    /// the block's measured offset (integral action on the block position).
+    fn follow(&mut self, o: &Observables, target: [f64; 3], integrate: bool) {
+        let block = o.blocks[1].position;
+        if integrate {
+            let desired = add(self.centre_without_bias(), [0.0; 3]);
+            let err = sub(desired, block);
+            for a in 0..3 {
+                self.bias[a] = (self.bias[a] + 0.03 * err[a]).clamp(-0.02, 0.02);
+            }
+        }
+        let step = self.params.carry_speed * self.control_dt;
+        let nominal = approach(self.centre_without_bias(), target, step);
+        self.centre = add(nominal, self.bias);
+        self.set_goal_around(self.centre, true);
+    }
+
+    fn centre_without_bias(&self) -> [f64; 3] {
+        sub(self.centre, self.bias)
+    }
+
+    fn retry(&mut self, o: &Observables) {
+        self.attempts += 1;
+        if self.attempts >= self.params.attempts {
+            self.enter(Phase::Stuck);
+            return;
+        }
+        // Open first, then start over from a safe height.
+        for i in 0..FINGERS {
+            self.tips_goal[i] = add(
+                self.tips_cmd[i],
+                sub(self.grasp.open[i], self.grasp.closed[i]),
+            );
+        }
+        self.start_rise(o);
+    }
+
+    /// Choose the pinch every finger can reach at block_2, lifted, and over block_1.
+    fn plan_grasp(&self, o: &Observables) -> Option<Grasp> {
+        let p = self.params;
+        let base = o.blocks[0].position;
+        let yaw = yaw_of(o.blocks[1].orientation);
+        let half = BLOCK_SIZE / 2.0;
+        let carry = [base[0], base[1], base[2] + BLOCK_SIZE + p.clearance];
+        let mut best: Option<(f64, Grasp)> = None;
+        for axis in 0..2 {
+            let ang = yaw + axis as f64 * std::f64::consts::FRAC_PI_2;
+            for sign in [1.0, -1.0] {
+                let u = [sign * ang.cos(), sign * ang.sin(), 0.0];
+                let v = [-u[1], u[0], 0.0];
+                for lone in 0..FINGERS {
+                    let others = [(lone + 1) % FINGERS, (lone + 2) % FINGERS];
+                    for swap in [false, true] {
+                        let (a, b) = if swap {
+                            (others[1], others[0])
+                        } else {
+                            (others[0], others[1])
+                        };
+                        let mut g = Grasp::default();
+                        let face = |depth: f64, lateral: f64, side: f64| {
+                            let r = half + TIP_RADIUS + depth;
+                            [
+                                side * u[0] * r + lateral * v[0],
+                                side * u[1] * r + lateral * v[1],
+                                0.0,
+                            ]
+                        };
+                        g.open[lone] = face(p.open_gap, 0.0, 1.0);
+                        g.closed[lone] = face(-p.squeeze_depth, 0.0, 1.0);
+                        g.open[a] = face(p.open_gap, p.pair_spread, -1.0);
+                        g.closed[a] = face(-p.squeeze_depth, p.pair_spread, -1.0);
+                        g.open[b] = face(p.open_gap, -p.pair_spread, -1.0);
+                        g.closed[b] = face(-p.squeeze_depth, -p.pair_spread, -1.0);
+                        if let Some(cost) = self.grasp_cost(&g, o, carry) {
+                            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                                best = Some((cost, g));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        best.map(|(_, g)| g)
+    }
+
+    /// Sum of joint travel over the grasp's key poses, or `None` when a fingertip cannot
+    /// reach one of them.
+    fn grasp_cost(&self, g: &Grasp, o: &Observables, carry: [f64; 3]) -> Option<f64> {
+        let block = o.blocks[1].position;
+        let lifted = [block[0], block[1], carry[2]];
+        let safe = self.safe_height(o);
+        // Fingertips must stay clear of block_1 on the way down and while closing.
+        let obstacle = &o.blocks[0];
+        let margin = TIP_RADIUS + 0.004;
+        for i in 0..FINGERS {
+            let open = add(block, g.open[i]);
+            let closed = add(block, g.closed[i]);
+            for k in 0..=10 {
+                let t = k as f64 / 10.0;
+                let down = [open[0], open[1], open[2] + t * (safe - open[2])];
+                let closing = add(
+                    open,
+                    [t * (closed[0] - open[0]), t * (closed[1] - open[1]), 0.0],
+                );
+                if box_distance(obstacle, down) < margin || box_distance(obstacle, closing) < margin
+                {
+                    return None;
+                }
+            }
+        }
+        let mut cost = 0.0;
+        for i in 0..FINGERS {
+            let mut seed = [
+                self.q_seed[3 * i],
+                self.q_seed[3 * i + 1],
+                self.q_seed[3 * i + 2],
+            ];
+            let poses = [
+                add(block, g.open[i]),
+                add(block, g.closed[i]),
+                add(lifted, g.closed[i]),
+                add(carry, g.closed[i]),
+            ];
+            for target in poses {
+                let sol = robot::solve_ik(i, target, seed);
+                if sol.residual > 0.002 {
+                    return None;
+                }
+                cost += (0..3).map(|j| (sol.q[j] - seed[j]).abs()).sum::<f64>();
+                seed = sol.q;
+            }
+        }
+        Some(cost)
+    }
+
+    fn write_action(&mut self, action: &mut [f32]) {
+        for i in 0..FINGERS {
+            let seed = [
+                self.q_seed[3 * i],
+                self.q_seed[3 * i + 1],
+                self.q_seed[3 * i + 2],
+            ];
+            let sol = robot::solve_ik(i, self.tips_cmd[i], seed);
+            let hold = robot::gravity_torques(i, sol.q, 9.81);
+            for j in 0..3 {
+                self.q_seed[3 * i + j] = sol.q[j];
+                // The PD settles where KP·(q* − q) balances gravity: aim past the IK angle.
+                let target = sol.q[j] - hold[j] / robot::KP[j];
+                if let Some(a) = action.get_mut(3 * i + j) {
+                    *a = robot::target_to_action(target, j) as f32;
+                }
+            }
+        }
+    }
+}
