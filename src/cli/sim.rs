@@ -43,21 +43,7 @@ pub struct Args {
 
 fn load_plan(path: &Path) -> Result<Plan, String> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("json") => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            let plan: Plan = serde_json::from_str(&text)
-                .map_err(|e| format!("{} is not a valid plan: {e}", path.display()))?;
-            if plan.kcac_plan != kcac::plan::PLAN_VERSION {
-                return Err(format!(
-                    "{} has plan version {}, this build reads version {}",
-                    path.display(),
-                    plan.kcac_plan,
-                    kcac::plan::PLAN_VERSION
-                ));
-            }
-            Ok(plan)
-        }
+        Some("json") => kcac::plan::load_plan(path).map_err(|e| e.to_string()),
         Some("kcac") => Err(format!(
             "{}: compiling .kcac files is not available in this build yet; pass a plan .json",
             path.display()
