@@ -1,1 +1,397 @@
-//! TODO(owner of this module): see HACKING.md.
+//! Reports from run directories: the target stage's success vs episode over seeds (mean and
+//! spread, one line per curriculum, as the paper's Figures 6–15), evaluation curves, a
+//! whole-curriculum view with stage boundaries, and markdown tables with the paper's
+//! "60 + 900 + 540 = 1500 episodes" accounting.
+
+mod plot;
+mod read;
+mod summary;
+mod table;
+
+pub use plot::{Curve, Figure};
+pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
+pub use summary::{first_reaching, summarize, CurriculumSummary, MeanStd, SeedSummary};
+pub use table::duration;
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{} is not a run directory: {what}", dir.display())]
+    NotARun { dir: PathBuf, what: String },
+    #[error("{}, line {line}: {message}", path.display())]
+    Csv {
+        path: PathBuf,
+        line: u64,
+        message: String,
+    },
+    #[error("plotting failed: {0}")]
+    Plot(String),
+    #[error("no run directories given")]
+    NoRuns,
+}
+
+/// The spread drawn around each mean line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Band {
+    /// Mean ± one standard deviation over seeds.
+    Std,
+    /// Minimum to maximum over seeds.
+    MinMax,
+}
+
+#[derive(Debug, Clone)]
+pub struct ReportOptions {
+    pub out: PathBuf,
+    /// Episodes of the moving mean behind "to threshold" and "final success"; default: the
+    /// target stage's success window if it has one, else 10.
+    pub window: Option<u32>,
+    /// Episodes of the trailing moving average applied to plotted curves; default: the
+    /// window.
+    pub smooth: Option<u32>,
+    pub band: Band,
+}
+
+impl ReportOptions {
+    pub fn new(out: impl Into<PathBuf>) -> ReportOptions {
+        ReportOptions {
+            out: out.into(),
+            window: None,
+            smooth: None,
+            band: Band::Std,
+        }
+    }
+}
+
+/// What a report wrote.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub files: Vec<PathBuf>,
+    pub markdown: String,
+    pub summaries: Vec<CurriculumSummary>,
+}
+
+/// The default report directory: `RUN_DIR/report` for one run, `./report` for several.
+pub fn default_out(dirs: &[PathBuf]) -> PathBuf {
+    match dirs {
+        [one] => one.join("report"),
+        _ => PathBuf::from("report"),
+    }
+}
+
+/// Trailing moving average over `w` values (fewer at the start).
+pub fn smooth(values: &[f64], w: usize) -> Vec<f64> {
+    let w = w.max(1);
+    let mut out = Vec::with_capacity(values.len());
+    let mut sum = 0.0;
+    for i in 0..values.len() {
+        sum += values[i];
+        if i >= w {
+            sum -= values[i - w];
+        }
+        out.push(sum / (i + 1).min(w) as f64);
+    }
+    out
+}
+
+/// Mean and band at each x over the series that have a value there.
+fn aggregate(label: String, xs: Vec<f64>, per_x: Vec<Vec<f64>>, band: Band) -> Curve {
+    let mut c = Curve {
+        label,
+        x: Vec::new(),
+        mean: Vec::new(),
+        lo: Vec::new(),
+        hi: Vec::new(),
+    };
+    for (x, vals) in xs.into_iter().zip(per_x) {
+        let Some(m) = MeanStd::of(&vals) else {
+            continue;
+        };
+        let (lo, hi) = match band {
+            Band::Std => (m.mean - m.std, m.mean + m.std),
+            Band::MinMax => (
+                vals.iter().copied().fold(f64::INFINITY, f64::min),
+                vals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ),
+        };
+        c.x.push(x);
+        c.mean.push(m.mean);
+        c.lo.push(lo);
+        c.hi.push(hi);
+    }
+    c
+}
+
+/// Success vs target-stage episode, each seed smoothed, aggregated over seeds.
+pub fn target_curve(run: &RunData, label: &str, smooth_w: u32, band: Band) -> Curve {
+    let series: Vec<Vec<f64>> = run
+        .seeds
+        .iter()
+        .map(|s| {
+            smooth(
+                &summary::target_episodes(run, s)
+                    .iter()
+                    .map(|e| e.success)
+                    .collect::<Vec<_>>(),
+                smooth_w as usize,
+            )
+        })
+        .collect();
+    let len = series.iter().map(Vec::len).max().unwrap_or(0);
+    let per_x = (0..len)
+        .map(|i| series.iter().filter_map(|s| s.get(i).copied()).collect())
+        .collect();
+    aggregate(
+        format!("{label} (n={})", series.len()),
+        (1..=len).map(|i| i as f64).collect(),
+        per_x,
+        band,
+    )
+}
+
+/// Evaluation success vs target-stage episode (mean over each round's episodes).
+pub fn eval_curve(run: &RunData, label: &str, band: Band) -> Curve {
+    let n = run.stages.len();
+    let mut xs: Vec<u32> = Vec::new();
+    let per_seed: Vec<Vec<(u32, f64)>> = run
+        .seeds
+        .iter()
+        .map(|s| {
+            let mut rounds: Vec<u32> = s
+                .evals
+                .iter()
+                .filter(|e| e.stage == n)
+                .map(|e| e.eval)
+                .collect();
+            rounds.dedup();
+            rounds
+                .into_iter()
+                .filter_map(|r| {
+                    let eps: Vec<&EvalRec> = s.evals.iter().filter(|e| e.eval == r).collect();
+                    let m = MeanStd::of(&eps.iter().map(|e| e.success).collect::<Vec<_>>())?;
+                    Some((eps[0].stage_episode, m.mean))
+                })
+                .collect()
+        })
+        .collect();
+    for s in &per_seed {
+        xs.extend(s.iter().map(|(x, _)| *x));
+    }
+    xs.sort_unstable();
+    xs.dedup();
+    let per_x = xs
+        .iter()
+        .map(|x| {
+            per_seed
+                .iter()
+                .filter_map(|s| s.iter().find(|(e, _)| e == x).map(|(_, v)| *v))
+                .collect()
+        })
+        .collect();
+    aggregate(
+        format!("{label} (n={})", per_seed.len()),
+        xs.iter().map(|&x| x as f64).collect(),
+        per_x,
+        band,
+    )
+}
+
+/// Success over the whole curriculum (each stage's own task), with stage boundaries.
+pub fn stages_figure(run: &RunData, label: &str, smooth_w: u32, band: Band) -> Figure {
+    let series: Vec<Vec<f64>> = run
+        .seeds
+        .iter()
+        .map(|s| {
+            let mut out = Vec::new();
+            for k in 1..=run.stages.len() {
+                let vals: Vec<f64> = s
+                    .episodes
+                    .iter()
+                    .filter(|e| e.stage == k)
+                    .map(|e| e.success)
+                    .collect();
+                out.extend(smooth(&vals, smooth_w as usize));
+            }
+            out
+        })
+        .collect();
+    let len = series.iter().map(Vec::len).max().unwrap_or(0);
+    let per_x = (0..len)
+        .map(|i| series.iter().filter_map(|s| s.get(i).copied()).collect())
+        .collect();
+    let curve = aggregate(
+        format!("{label} (n={})", series.len()),
+        (1..=len).map(|i| i as f64).collect(),
+        per_x,
+        band,
+    );
+    let markers = run
+        .stages
+        .iter()
+        .enumerate()
+        .filter_map(|(k, st)| {
+            let starts: Vec<f64> = run
+                .seeds
+                .iter()
+                .filter_map(|s| {
+                    s.episodes
+                        .iter()
+                        .find(|e| e.stage == k + 1)
+                        .map(|e| e.episode as f64)
+                })
+                .collect();
+            MeanStd::of(&starts).map(|m| (m.mean, format!(" {}", st.task)))
+        })
+        .collect();
+    Figure {
+        title: format!("{label}: every stage"),
+        x_label: "episode (all stages)".into(),
+        y_label: format!("success of the stage's task (moving mean over {smooth_w})"),
+        curves: vec![curve],
+        markers,
+        unit_y: true,
+    }
+}
+
+fn labels(runs: &[RunData]) -> Vec<String> {
+    runs.iter()
+        .map(|r| {
+            let dup = runs.iter().filter(|o| o.curriculum == r.curriculum).count() > 1;
+            if dup {
+                let name = r
+                    .dir
+                    .file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_default();
+                format!("{} ({name})", r.curriculum)
+            } else {
+                r.curriculum.clone()
+            }
+        })
+        .collect()
+}
+
+fn file_stem(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Read `dirs`, write plots and `summary.md` into `opts.out`.
+pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportError> {
+    if dirs.is_empty() {
+        return Err(ReportError::NoRuns);
+    }
+    let runs: Vec<RunData> = dirs.iter().map(|d| read_run(d)).collect::<Result<_, _>>()?;
+    std::fs::create_dir_all(&opts.out).map_err(|source| ReportError::Io {
+        path: opts.out.clone(),
+        source,
+    })?;
+    let window = opts
+        .window
+        .or_else(|| runs[0].stages.last().and_then(|s| s.success_window))
+        .unwrap_or(10)
+        .max(1);
+    let smooth_w = opts.smooth.unwrap_or(window).max(1);
+    let labels = labels(&runs);
+    let target = runs[0]
+        .stages
+        .last()
+        .map(|s| s.task.clone())
+        .unwrap_or_default();
+    let mut files = Vec::new();
+    let mut plot_names = Vec::new();
+    let band_name = match opts.band {
+        Band::Std => "band: ± 1 std over seeds",
+        Band::MinMax => "band: min–max over seeds",
+    };
+
+    let fig = Figure {
+        title: format!("Target task {target}: training success"),
+        x_label: format!("episode of the target stage ({band_name})"),
+        y_label: format!("success (moving mean over {smooth_w} episodes)"),
+        curves: runs
+            .iter()
+            .zip(&labels)
+            .map(|(r, l)| target_curve(r, l, smooth_w, opts.band))
+            .collect(),
+        markers: vec![],
+        unit_y: true,
+    };
+    files.extend(plot::save(&fig, &opts.out, "success")?);
+    plot_names.push("success.png".to_string());
+
+    if runs.iter().any(|r| {
+        r.seeds
+            .iter()
+            .any(|s| s.evals.iter().any(|e| e.stage == r.stages.len()))
+    }) {
+        let fig = Figure {
+            title: format!("Target task {target}: deterministic evaluation"),
+            x_label: format!("episode of the target stage ({band_name})"),
+            y_label: "success (mean of the evaluation episodes)".into(),
+            curves: runs
+                .iter()
+                .zip(&labels)
+                .map(|(r, l)| eval_curve(r, l, opts.band))
+                .collect(),
+            markers: vec![],
+            unit_y: true,
+        };
+        files.extend(plot::save(&fig, &opts.out, "eval_success")?);
+        plot_names.push("eval_success.png".to_string());
+    }
+    for (r, l) in runs.iter().zip(&labels) {
+        if r.stages.len() > 1 {
+            let stem = format!("stages_{}", file_stem(l));
+            files.extend(plot::save(
+                &stages_figure(r, l, smooth_w, opts.band),
+                &opts.out,
+                &stem,
+            )?);
+            plot_names.push(format!("{stem}.png"));
+        }
+    }
+
+    let summaries: Vec<CurriculumSummary> = runs
+        .iter()
+        .zip(&labels)
+        .map(|(r, l)| summarize(r, l, window))
+        .collect();
+    let pairs: Vec<(RunData, CurriculumSummary)> =
+        runs.into_iter().zip(summaries.iter().cloned()).collect();
+    let markdown = table::markdown(&pairs, &plot_names);
+    let md_path = opts.out.join("summary.md");
+    std::fs::write(&md_path, &markdown).map_err(|source| ReportError::Io {
+        path: md_path.clone(),
+        source,
+    })?;
+    files.push(md_path);
+    Ok(Report {
+        files,
+        markdown,
+        summaries,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smoothing_is_trailing() {
+        assert_eq!(smooth(&[1.0, 3.0, 5.0, 7.0], 2), vec![1.0, 2.0, 4.0, 6.0]);
+        assert_eq!(smooth(&[2.0], 10), vec![2.0]);
+    }
+}

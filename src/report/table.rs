@@ -1,0 +1,198 @@
+//! Markdown tables: one summary row per curriculum, then one table per curriculum with a
+//! row per seed.
+
+use super::read::RunData;
+use super::summary::{CurriculumSummary, MeanStd};
+use std::fmt::Write;
+
+fn episodes(m: &Option<MeanStd>) -> String {
+    match m {
+        None => "—".into(),
+        Some(m) if m.std < 0.5 => format!("{:.0}", m.mean),
+        Some(m) => format!("{:.0} ± {:.0}", m.mean, m.std),
+    }
+}
+
+fn fraction(m: &Option<MeanStd>) -> String {
+    match m {
+        None => "—".into(),
+        Some(m) if m.n == 1 => format!("{:.3}", m.mean),
+        Some(m) => format!("{:.3} ± {:.3}", m.mean, m.std),
+    }
+}
+
+/// `1h 02m`, `3m 12s`, `45.2s`.
+pub fn duration(seconds: f64) -> String {
+    let s = seconds.max(0.0);
+    if s < 60.0 {
+        format!("{s:.1}s")
+    } else if s < 3600.0 {
+        format!("{}m {:02}s", (s / 60.0) as u64, (s % 60.0) as u64)
+    } else {
+        format!(
+            "{}h {:02}m",
+            (s / 3600.0) as u64,
+            ((s % 3600.0) / 60.0) as u64
+        )
+    }
+}
+
+fn pre(s: &CurriculumSummary) -> String {
+    if s.pre_episodes.is_empty() {
+        return "0".into();
+    }
+    s.pre_episodes
+        .iter()
+        .map(episodes)
+        .collect::<Vec<_>>()
+        .join(" + ")
+}
+
+/// The paper's accounting, e.g. `60 + 900 + 540 = 1500`.
+fn total(s: &CurriculumSummary) -> String {
+    let pre_sum: f64 = s.pre_episodes.iter().flatten().map(|m| m.mean).sum();
+    let mut parts: Vec<String> = s.pre_episodes.iter().map(|m| episodes(m)).collect();
+    match &s.to_threshold {
+        Some(t) => {
+            parts.push(format!("{:.0}", t.mean));
+            if parts.len() == 1 {
+                format!("{:.0}", t.mean)
+            } else {
+                format!("{} = {:.0}", parts.join(" + "), pre_sum + t.mean)
+            }
+        }
+        None => "— (threshold not reached)".into(),
+    }
+}
+
+fn reached(s: &CurriculumSummary) -> String {
+    let n = s.seeds.len();
+    let k = s.seeds.iter().filter(|x| x.to_threshold.is_some()).count();
+    if k == n {
+        episodes(&s.to_threshold)
+    } else {
+        format!("{} ({k}/{n} seeds)", episodes(&s.to_threshold))
+    }
+}
+
+/// The whole markdown report.
+pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# kcacc report\n");
+    let targets: Vec<&str> = runs.iter().map(|(_, s)| s.target.as_str()).collect();
+    if let Some((first, s)) = runs.first() {
+        let _ = writeln!(
+            md,
+            "Target task `{}` (success reduced per episode as `{}`). \"To threshold\" is the first \
+             target-stage episode at which the mean success over the last {} episodes reaches {}; \
+             \"final success\" is the mean over the last {} target-stage episodes. Mean ± std over seeds.\n",
+            s.target, first.reduce, s.window, s.threshold, s.window
+        );
+        if targets.iter().any(|t| *t != s.target) {
+            let _ = writeln!(
+                md,
+                "**Note:** these runs have different target tasks: {}.\n",
+                targets.join(", ")
+            );
+        }
+    }
+    let any_eval = runs.iter().any(|(_, s)| s.final_eval_success.is_some());
+    let _ = write!(
+        md,
+        "| curriculum | seeds | pre-training episodes | target episodes to threshold | total episodes | final success |"
+    );
+    if any_eval {
+        let _ = write!(md, " final eval success |");
+    }
+    let _ = writeln!(md, " wall time per seed |");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|{}---|",
+        if any_eval { "---|" } else { "" }
+    );
+    for (_, s) in runs {
+        let done = s.seeds.iter().filter(|x| x.finished).count();
+        let seeds = if done == s.seeds.len() {
+            format!("{}", s.seeds.len())
+        } else {
+            format!("{} ({done} finished)", s.seeds.len())
+        };
+        let _ = write!(
+            md,
+            "| {} | {seeds} | {} | {} | {} | {} |",
+            s.label,
+            pre(s),
+            reached(s),
+            total(s),
+            fraction(&s.final_success)
+        );
+        if any_eval {
+            let _ = write!(md, " {} |", fraction(&s.final_eval_success));
+        }
+        let _ = writeln!(
+            md,
+            " {} |",
+            s.wall_s
+                .map(|w| duration(w.mean))
+                .unwrap_or_else(|| "—".into())
+        );
+    }
+    for p in plots {
+        let _ = writeln!(md, "\n![{p}]({p})");
+    }
+    for (run, s) in runs {
+        let _ = writeln!(md, "\n## {} (`{}`)\n", s.label, run.dir.display());
+        let stages: Vec<String> = run
+            .stages
+            .iter()
+            .map(|st| format!("{} {} ({})", st.task, st.transition, st.params))
+            .collect();
+        let _ = writeln!(md, "Stages: {}.\n", stages.join(" → "));
+        if !run.missing_seeds.is_empty() {
+            let _ = writeln!(md, "Seeds without data yet: {:?}.\n", run.missing_seeds);
+        }
+        let _ = writeln!(md, "| seed | pre-training | target episodes | to threshold | final success | final eval success | wall time | finished |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        for x in &s.seeds {
+            let pre = if x.pre_episodes.is_empty() {
+                "0".to_string()
+            } else {
+                x.pre_episodes
+                    .iter()
+                    .map(|e| e.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {pre} | {} | {} | {} | {} | {} | {} |",
+                x.seed,
+                x.target_episodes,
+                x.to_threshold
+                    .map(|t| t.to_string())
+                    .unwrap_or_else(|| "—".into()),
+                x.final_success
+                    .map(|v| format!("{v:.3}"))
+                    .unwrap_or_else(|| "—".into()),
+                x.final_eval_success
+                    .map(|v| format!("{v:.3}"))
+                    .unwrap_or_else(|| "—".into()),
+                duration(x.wall_s),
+                if x.finished { "yes" } else { "no" }
+            );
+        }
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations_read_well() {
+        assert_eq!(duration(45.24), "45.2s");
+        assert_eq!(duration(192.0), "3m 12s");
+        assert_eq!(duration(3725.0), "1h 02m");
+    }
+}
