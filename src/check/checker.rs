@@ -67,6 +67,8 @@ pub(crate) struct Checker<'a> {
     pub rules: Vec<Decl<'a, ast::Rules>>,
     pub curricula: Vec<Decl<'a, ast::Curriculum>>,
     pub generates: Vec<Decl<'a, ast::Generate>>,
+    /// `sweep` blocks (checked in `sweep.rs`).
+    pub sweeps: Vec<Decl<'a, ast::Sweep>>,
     pub scenes: Vec<Decl<'a, ast::Scene>>,
     /// (kind, name) → index into the kind's Vec (the first declaration of the name).
     pub index: HashMap<(Kind, &'a str), usize>,
@@ -91,6 +93,7 @@ impl<'a> Checker<'a> {
             rules: Vec::new(),
             curricula: Vec::new(),
             generates: Vec::new(),
+            sweeps: Vec::new(),
             scenes: Vec::new(),
             index: HashMap::new(),
             used: HashSet::new(),
@@ -161,6 +164,11 @@ impl<'a> Checker<'a> {
                             });
                         }
                     }
+                    ast::ItemKind::Sweep(x) => c.sweeps.push(Decl {
+                        file,
+                        item,
+                        node: x,
+                    }),
                 }
             }
         }
@@ -307,6 +315,7 @@ impl<'a> Checker<'a> {
         let rules = self.rules_pass();
         let curricula = self.curricula_pass();
         let generates = self.generates_pass();
+        let sweeps = self.sweeps_pass();
         self.unused_warnings(root_file);
         if self.diags.iter().any(Diagnostic::is_error) {
             return (None, self.diags);
@@ -340,6 +349,7 @@ impl<'a> Checker<'a> {
             rules,
             curricula,
             generates,
+            sweeps,
         };
         (Some(program), self.diags)
     }

@@ -250,7 +250,7 @@ impl Checker<'_> {
         out
     }
 
-    fn seeds(&mut self, file: usize, s: &ast::Seeds) -> Option<model::Seeds> {
+    pub(crate) fn seeds(&mut self, file: usize, s: &ast::Seeds) -> Option<model::Seeds> {
         match s {
             ast::Seeds::Count { count, span } => {
                 let n = self.whole_count(file, count, 1.0, "`seeds N` runs N ≥ 1 seeds")?;

@@ -12,6 +12,7 @@ mod load;
 pub mod model;
 mod params;
 mod rules;
+mod sweep;
 mod task;
 
 pub use diagnostic::{Diagnostic, Label, Severity, SourceFile};

@@ -41,6 +41,8 @@ pub struct Program {
     pub rules: Vec<Rules>,
     pub curricula: Vec<Curriculum>,
     pub generates: Vec<Generate>,
+    /// `sweep` blocks (docs/sweeps.md).
+    pub sweeps: Vec<Sweep>,
 }
 
 impl Program {
@@ -61,6 +63,9 @@ impl Program {
     }
     pub fn generate(&self, name: &str) -> Option<&Generate> {
         self.generates.iter().find(|g| g.name == name)
+    }
+    pub fn sweep(&self, name: &str) -> Option<&Sweep> {
+        self.sweeps.iter().find(|s| s.name == name)
     }
     /// The file a [`Loc`] points into.
     pub fn file_of(&self, loc: Loc) -> &Arc<SourceFile> {
@@ -432,4 +437,48 @@ pub struct Generate {
     /// Stages including the target; `None`: no limit given.
     pub max_stages: Option<u32>,
     pub loc: Loc,
+}
+
+// ---------------------------------------------------------------------------------------
+// Sweeps (docs/sweeps.md).
+
+/// `sweep NAME { ... }`: a base curriculum and the axes to vary. Names are resolved and
+/// every stage an axis names is a stage of the base curriculum (by position).
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub name: String,
+    pub doc: Option<String>,
+    pub curriculum: String,
+    /// In the order written.
+    pub axes: Vec<SweepAxis>,
+    /// `None`: the base curriculum's seeds.
+    pub seeds: Option<Seeds>,
+    pub loc: Loc,
+}
+
+#[derive(Debug, Clone)]
+pub struct SweepAxis {
+    pub kind: SweepAxisKind,
+    /// The axis line.
+    pub loc: Loc,
+}
+
+/// Each axis has at least one value and no value twice.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepAxisKind {
+    /// `stage T for [..] episodes`: `stage` is the 0-based position in the base curriculum.
+    /// Values are whole numbers; 0 passes here and is refused when the job is compiled.
+    StageEpisodes {
+        stage: usize,
+        task: String,
+        values: Vec<u32>,
+    },
+    /// `stage T with [..]`: params sets.
+    StageParams {
+        stage: usize,
+        task: String,
+        values: Vec<String>,
+    },
+    /// `rules [..]`.
+    Rules { values: Vec<String> },
 }

@@ -40,7 +40,10 @@ pub fn tail(path: &Path, n: usize) -> String {
     let text = fs::read_to_string(path).unwrap_or_default();
     let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
     let start = lines.len().saturating_sub(n);
-    lines[start..].iter().map(|l| format!("\n      | {l}")).collect()
+    lines[start..]
+        .iter()
+        .map(|l| format!("\n      | {l}"))
+        .collect()
 }
 
 impl JobRunner for ProcessRunner {
@@ -60,7 +63,9 @@ impl JobRunner for ProcessRunner {
             "--resume".into(),
         ];
         let _ = writeln!(log, "=== kcacc {}", args.join(" "));
-        let err_log = log.try_clone().map_err(|e| format!("cannot open {}: {e}", job.log.display()))?;
+        let err_log = log
+            .try_clone()
+            .map_err(|e| format!("cannot open {}: {e}", job.log.display()))?;
         let status = Command::new(&self.kcacc)
             .args(&args)
             .stdin(Stdio::null())
@@ -75,15 +80,26 @@ impl JobRunner for ProcessRunner {
                 Some(c) => format!("exit status {c}"),
                 None => "killed by a signal".to_string(),
             };
-            Err(format!("kcacc run failed ({how}); log {}:{}", job.log.display(), tail(&job.log, TAIL_LINES)))
+            Err(format!(
+                "kcacc run failed ({how}); log {}:{}",
+                job.log.display(),
+                tail(&job.log, TAIL_LINES)
+            ))
         }
     }
 
     fn report(&self, dirs: &[PathBuf], out: &Path) -> Result<(), String> {
         let log_path = out.with_extension("log");
         let mut log = self.log_file(&log_path)?;
-        let _ = writeln!(log, "=== kcacc report ({} run directories) --out {}", dirs.len(), out.display());
-        let err_log = log.try_clone().map_err(|e| format!("cannot open {}: {e}", log_path.display()))?;
+        let _ = writeln!(
+            log,
+            "=== kcacc report ({} run directories) --out {}",
+            dirs.len(),
+            out.display()
+        );
+        let err_log = log
+            .try_clone()
+            .map_err(|e| format!("cannot open {}: {e}", log_path.display()))?;
         let status = Command::new(&self.kcacc)
             .arg("report")
             .args(dirs)
@@ -97,7 +113,29 @@ impl JobRunner for ProcessRunner {
         if status.success() {
             Ok(())
         } else {
-            Err(format!("kcacc report failed; log {}:{}", log_path.display(), tail(&log_path, TAIL_LINES)))
+            Err(format!(
+                "kcacc report failed; log {}:{}",
+                log_path.display(),
+                tail(&log_path, TAIL_LINES)
+            ))
         }
     }
+}
+
+/// Whether a run directory holds a finished run of `seed`: its `plan.json` is there and the
+/// seed's `events.jsonl` records `finished` (the run's last event, written once every stage
+/// has run).
+pub fn run_finished(dir: &Path, seed: u64) -> bool {
+    let run = crate::run::RunDir::new(dir);
+    if !run.plan_path().is_file() {
+        return false;
+    }
+    let Ok(text) = fs::read_to_string(run.events(seed)) else {
+        return false;
+    };
+    text.lines().rev().any(|line| {
+        serde_json::from_str::<serde_json::Value>(line)
+            .ok()
+            .is_some_and(|v| v.get("event").and_then(|e| e.as_str()) == Some("finished"))
+    })
 }

@@ -71,6 +71,7 @@ pub enum ItemKind {
     Rules(Rules),
     Curriculum(Curriculum),
     Generate(Generate),
+    Sweep(Sweep),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -510,4 +511,56 @@ pub enum ExprKind {
         lhs: Box<Expr>,
         rhs: Box<Expr>,
     },
+}
+
+// ---------------------------------------------------------------------------------------
+// Sweeps (docs/sweeps.md).
+
+/// `sweep NAME { curriculum C  stage T for [..] episodes  stage T with [..]  rules [..]  seeds .. }`
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    pub name: Ident,
+    pub items: Vec<SweepItem>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepItem {
+    /// `curriculum C`: the base curriculum.
+    Curriculum {
+        name: Ident,
+        span: Span,
+    },
+    /// `stage T for [a, b] episodes`; `list` is the bracketed list.
+    StageLength {
+        task: Ident,
+        values: Vec<NumLit>,
+        list: Span,
+        span: Span,
+    },
+    /// `stage T with [P, Q]`.
+    StageParams {
+        task: Ident,
+        values: Vec<Ident>,
+        list: Span,
+        span: Span,
+    },
+    /// `rules [R, S]`.
+    Rules {
+        values: Vec<Ident>,
+        list: Span,
+        span: Span,
+    },
+    Seeds(Seeds),
+}
+
+impl SweepItem {
+    pub fn span(&self) -> Span {
+        match self {
+            SweepItem::Curriculum { span, .. }
+            | SweepItem::StageLength { span, .. }
+            | SweepItem::StageParams { span, .. }
+            | SweepItem::Rules { span, .. } => *span,
+            SweepItem::Seeds(s) => s.span(),
+        }
+    }
 }

@@ -339,6 +339,7 @@ impl<'t> Builder<'t> {
             Rule::rules => ItemKind::Rules(self.rules(p)),
             Rule::curriculum => ItemKind::Curriculum(self.curriculum(p)),
             Rule::generate => ItemKind::Generate(self.generate(p)),
+            Rule::sweep => ItemKind::Sweep(self.sweep(p)),
             other => unreachable!("not an item: {other:?}"),
         };
         Item { doc, kind, span }
@@ -907,5 +908,74 @@ pub(super) fn build_file(mut pairs: Pairs<'_, Rule>, text: &str) -> Result<File,
         Ok(File { items })
     } else {
         Err(b.errors)
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Sweeps (docs/sweeps.md).
+
+impl Builder<'_> {
+    fn sweep(&mut self, p: Pair<'_, Rule>) -> Sweep {
+        let mut inner = p.into_inner().skip(1);
+        let name = ident(inner.next().expect("sweep name"));
+        let mut items = Vec::new();
+        for q in inner {
+            let span = span_of(&q);
+            let item = match q.as_rule() {
+                Rule::sweep_base => SweepItem::Curriculum {
+                    name: ident(q.into_inner().nth(1).expect("curriculum name")),
+                    span,
+                },
+                Rule::sweep_stage => {
+                    let mut s = q.into_inner().skip(1);
+                    let task = ident(s.next().expect("stage task"));
+                    let axis = s.next().expect("for or with");
+                    let is_for = axis.as_rule() == Rule::sweep_for;
+                    let list = axis.into_inner().nth(1).expect("value list");
+                    let list_span = span_of(&list);
+                    if is_for {
+                        SweepItem::StageLength {
+                            task,
+                            values: list.into_inner().map(|n| self.num(&n)).collect(),
+                            list: list_span,
+                            span,
+                        }
+                    } else {
+                        SweepItem::StageParams {
+                            task,
+                            values: list.into_inner().map(ident).collect(),
+                            list: list_span,
+                            span,
+                        }
+                    }
+                }
+                Rule::sweep_rules => {
+                    let list = q.into_inner().nth(1).expect("rules list");
+                    SweepItem::Rules {
+                        list: span_of(&list),
+                        values: list.into_inner().map(ident).collect(),
+                        span,
+                    }
+                }
+                Rule::seeds => {
+                    let v = q.into_inner().nth(1).expect("seeds value");
+                    let vspan = span_of(&v);
+                    SweepItem::Seeds(if v.as_rule() == Rule::number_list {
+                        Seeds::List {
+                            items: v.into_inner().map(|n| self.num(&n)).collect(),
+                            span: vspan,
+                        }
+                    } else {
+                        Seeds::Count {
+                            count: self.num(&v),
+                            span: vspan,
+                        }
+                    })
+                }
+                other => unreachable!("not a sweep item: {other:?}"),
+            };
+            items.push(item);
+        }
+        Sweep { name, items }
     }
 }

@@ -108,6 +108,16 @@ fn friendly(rule: Rule) -> Option<&'static str> {
         gen_from => "`from`",
         gen_max => "`at most`",
         else_when | else_block => "`else`",
+        // Sweeps (docs/sweeps.md).
+        k_sweep => "`sweep`",
+        sweep => "a declaration",
+        sweep_base => "`curriculum`",
+        sweep_stage => "`stage`",
+        sweep_for => "`for`",
+        sweep_with => "`with`",
+        sweep_rules => "`rules`",
+        sweep_numbers => "a list of numbers `[...]`",
+        sweep_names => "a list of names `[...]`",
         _ => return None,
     })
 }
@@ -197,7 +207,7 @@ pub(super) fn from_pest(err: &pest::error::Error<Rule>, text: &str) -> SyntaxErr
                     "," => "`,`",
                     "=>" => "`=>`",
                     "component" | "task" | "params" | "rules" | "curriculum" | "generate"
-                    | "import" | "scene" => "a declaration",
+                    | "import" | "scene" | "sweep" => "a declaration",
                     _ => continue,
                 };
                 add(name, &mut expected);
