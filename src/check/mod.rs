@@ -5,6 +5,7 @@
 //! [`load_program`] (one file's [`Program`], used by `plan`).
 
 mod checker;
+pub mod codes;
 mod curriculum;
 pub mod diagnostic;
 mod expr;

@@ -49,6 +49,11 @@ impl Checker<'_> {
             let mut at = i;
             while let Some(p) = parent[at] {
                 if p == i {
+                    // Report each cycle once, at its last-declared member.
+                    if seen.iter().any(|&t| t > i) {
+                        in_cycle[i] = true;
+                        break;
+                    }
                     let names: Vec<String> = seen
                         .iter()
                         .chain(std::iter::once(&i))

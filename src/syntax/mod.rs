@@ -26,10 +26,21 @@ pub(crate) struct KcacParser;
 /// Parse one file's text. On failure returns every syntax error found (at least one).
 pub fn parse(text: &str) -> Result<ast::File, Vec<SyntaxError>> {
     prescan::prescan(text).map_err(|e| vec![e])?;
-    // Lets pest report the literal tokens (`=`, `{`, ...) it expected, for the messages.
-    pest::set_error_detail(true);
-    let pairs = <KcacParser as pest::Parser<Rule>>::parse(Rule::file, text)
-        .map_err(|e| vec![error::from_pest(&e, text)])?;
+    let pairs = match <KcacParser as pest::Parser<Rule>>::parse(Rule::file, text) {
+        Ok(pairs) => pairs,
+        Err(first) => {
+            // Parse again with pest's error detail on, which reports the literal tokens
+            // (`=`, `{`, ...) it expected, for the message. Tracking them costs about a
+            // third of the parse time, so clean files never pay for it. The switch is
+            // process-wide and is never turned off again, so concurrent parses always
+            // see it on once any parse has failed (messages stay deterministic).
+            pest::set_error_detail(true);
+            let e = <KcacParser as pest::Parser<Rule>>::parse(Rule::file, text)
+                .err()
+                .unwrap_or(first);
+            return Err(vec![error::from_pest(&e, text)]);
+        }
+    };
     build::build_file(pairs, text)
 }
 
