@@ -78,8 +78,8 @@ pub(crate) struct Checker<'a> {
     pub component_results: Vec<Option<super::expr::Lowered>>,
     /// 0 = not started, 1 = in progress (cycle detection), 2 = done.
     pub component_state: Vec<u8>,
-    /// How many component checks are in progress (references nest them).
-    pub component_depth: usize,
+    /// The components being checked, outermost first (references nest them).
+    pub component_stack: Vec<usize>,
 }
 
 impl<'a> Checker<'a> {
@@ -99,7 +99,7 @@ impl<'a> Checker<'a> {
             used: HashSet::new(),
             component_results: Vec::new(),
             component_state: Vec::new(),
-            component_depth: 0,
+            component_stack: Vec::new(),
         };
         for &(file, ast) in asts {
             for item in &ast.items {

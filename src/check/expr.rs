@@ -94,7 +94,7 @@ impl Checker<'_> {
             .help = Some("pick another name, e.g. one that says what is measured".into());
         }
         self.component_state[i] = 1;
-        self.component_depth += 1;
+        self.component_stack.push(i);
         let result = self.expr(d.file, &d.node.expr).and_then(|l| {
             if l.ty != Type::Scalar {
                 let label = format!("this is {}", l.ty.name());
@@ -122,7 +122,7 @@ impl Checker<'_> {
             }
             Some(l)
         });
-        self.component_depth -= 1;
+        self.component_stack.pop();
         self.component_results[i] = result.clone();
         self.component_state[i] = 2;
         result
@@ -156,13 +156,13 @@ impl Checker<'_> {
                     "kcac::component::cycle",
                     file,
                     id.span,
-                    format!("the component `{}` refers to itself", id.name),
+                    cycle_message(self, i, &id.name),
                     "this reference closes a cycle",
                 )
                 .help = Some("a component may name other components, but not itself, directly or through others".into());
                 return None;
             }
-            if self.component_state[i] == 0 && self.component_depth >= MAX_EXPR_DEPTH {
+            if self.component_state[i] == 0 && self.component_stack.len() >= MAX_EXPR_DEPTH {
                 self.error(
                     "kcac::limit::too_deep",
                     file,
@@ -688,6 +688,23 @@ impl Checker<'_> {
             2,
         )
     }
+}
+
+/// `a → b → a` for a reference to `i`, which is being checked.
+fn cycle_message(c: &Checker<'_>, i: usize, name: &str) -> String {
+    let from = c.component_stack.iter().position(|&k| k == i).unwrap_or(0);
+    let mut chain: Vec<&str> = c.component_stack[from..]
+        .iter()
+        .map(|&k| c.components[k].node.name.name.as_str())
+        .collect();
+    if chain.len() <= 1 {
+        return format!("the component `{name}` refers to itself");
+    }
+    chain.push(name);
+    format!(
+        "components refer to each other in a cycle: {}",
+        chain.join(" → ")
+    )
 }
 
 /// The weight `1` written implicitly (`+ goal1`).
