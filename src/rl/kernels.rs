@@ -258,14 +258,6 @@ pub fn linear_fwd(
             let bias = s[0];
             for k in 0..kb {
                 let ob = base + k * rows * o;
-                let bb = bias.offset() + k * bias.stride()[0];
-                let bs = bias.stride()[1];
-                for r in 0..rows {
-                    let row = &mut d[ob + r * o..ob + (r + 1) * o];
-                    for (c, v) in row.iter_mut().enumerate() {
-                        *v = bias.data[bb + c * bs];
-                    }
-                }
                 for j in 0..inputs.len() {
                     let x = s[1 + 2 * j];
                     let w = s[2 + 2 * j];
@@ -289,7 +281,7 @@ pub fn linear_fwd(
                         ob,
                         o,
                         1,
-                        true,
+                        j > 0,
                         x.data,
                         xoff,
                         xrs,
@@ -300,9 +292,23 @@ pub fn linear_fwd(
                         w.stride()[1],
                     )?;
                 }
-                if relu {
-                    for v in &mut d[ob..ob + rows * o] {
-                        *v = v.max(0.0);
+                if inputs.is_empty() {
+                    d[ob..ob + rows * o].fill(0.0);
+                }
+                // bias and activation in one pass
+                let bb = bias.offset() + k * bias.stride()[0];
+                let bvec: Vec<f32> = (0..o)
+                    .map(|c| bias.data[bb + c * bias.stride()[1]])
+                    .collect();
+                for row in d[ob..ob + rows * o].chunks_exact_mut(o) {
+                    if relu {
+                        for (v, &b) in row.iter_mut().zip(&bvec) {
+                            *v = (*v + b).max(0.0);
+                        }
+                    } else {
+                        for (v, &b) in row.iter_mut().zip(&bvec) {
+                            *v += b;
+                        }
                     }
                 }
             }
@@ -434,11 +440,7 @@ pub fn linear_grad_x(
             }
             if let Some(m) = s.get(2) {
                 let n = l.shape().elem_count();
-                for (v, &h) in d[base..base + n].iter_mut().zip(m.contiguous()) {
-                    if h <= 0.0 {
-                        *v = 0.0;
-                    }
-                }
+                relu_mask(&mut d[base..base + n], m.contiguous());
             }
             Ok(())
         });
@@ -452,6 +454,14 @@ pub fn linear_grad_x(
         r = (r * m.gt(0f64)?.to_dtype(DType::F32)?)?;
     }
     assign(gx, &r)
+}
+
+/// `g ← g · [h > 0]`, branch-free so that it vectorises (ReLU masks are unpredictable).
+fn relu_mask(g: &mut [f32], h: &[f32]) {
+    for (v, &x) in g.iter_mut().zip(h) {
+        let keep = if x > 0.0 { u32::MAX } else { 0 };
+        *v = f32::from_bits(v.to_bits() & keep);
+    }
 }
 
 const HALF_LN_2PI: f32 = 0.918_938_5;
@@ -768,13 +778,12 @@ pub fn adam(mode: Kernels, state: &Tensor, grad: &Tensor, h: AdamStep) -> Result
             let (m, v) = rest.split_at_mut(n);
             let (b1, b2) = (h.beta1 as f32, h.beta2 as f32);
             let (ss, bc2s, eps) = (step_size as f32, bc2_sqrt as f32, h.eps as f32);
-            for i in 0..n {
-                let gi = g[i];
-                let mi = b1 * m[i] + (1.0 - b1) * gi;
-                let vi = b2 * v[i] + (1.0 - b2) * gi * gi;
-                m[i] = mi;
-                v[i] = vi;
-                p[i] -= ss * mi / (vi.sqrt() / bc2s + eps);
+            for (((p, m), v), &g) in p.iter_mut().zip(m.iter_mut()).zip(v.iter_mut()).zip(g) {
+                let mi = b1 * *m + (1.0 - b1) * g;
+                let vi = b2 * *v + (1.0 - b2) * g * g;
+                *m = mi;
+                *v = vi;
+                *p -= ss * mi / (vi.sqrt() / bc2s + eps);
             }
             Ok(())
         });
