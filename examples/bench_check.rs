@@ -85,7 +85,7 @@ fn main() {
     let path = Path::new("bench.kcac");
     println!(
         "{:>9} {:>10} {:>8} {:>9} {:>11} {:>12} {:>10}",
-        "lines", "bytes", "comps", "parse ms", "check ms", "lines/s", "ns/line×"
+        "lines", "bytes", "comps", "parse ms", "check ms", "lines/s", "per line×"
     );
     let mut base: Option<f64> = None;
     // `KCAC_BENCH_UNITS=70,700,7000` (the default) picks the sizes, about 13 lines a unit.

@@ -175,7 +175,11 @@ impl Session {
             .unwrap_or_default();
         let mut imports = Vec::new();
         for (rel, span) in wanted {
-            let path = dir.join(&rel);
+            let raw = dir.join(&rel);
+            // The tidy name only when it is the same file (a symlink may make `..` differ).
+            let tidy = normalize(&raw);
+            let same = matches!((std::fs::canonicalize(&tidy), std::fs::canonicalize(&raw)), (Ok(a), Ok(b)) if a == b);
+            let path = if same { tidy } else { raw };
             let target = match self.load(&path) {
                 Ok(i) => Some(i),
                 Err(e) => {
@@ -254,6 +258,25 @@ impl Session {
         stack.pop();
         c.decl_order.push(f);
     }
+}
+
+/// `a/b/../c` → `a/c` (lexically, for readable names; `..` at the start is kept).
+fn normalize(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component<'_>> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir if !out.is_empty() => {}
+            Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    if out.is_empty() {
+        return PathBuf::from(".");
+    }
+    out.iter().collect()
 }
 
 /// The files of one root's program.
