@@ -98,13 +98,16 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
 }
 
+/// Stream the tensors to a temporary sibling and rename it into place.
 fn save_tensors(
     path: &Path,
     tensors: Vec<(String, F32View<'_>)>,
     meta: HashMap<String, String>,
 ) -> Result<()> {
-    let bytes = safetensors::tensor::serialize(tensors, Some(meta)).map_err(|e| io_err(path, e))?;
-    write_atomic(path, &bytes)
+    let tmp = path.with_extension("tmp");
+    safetensors::tensor::serialize_to_file(tensors, Some(meta), &tmp)
+        .map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
 }
 
 /// A safetensors file read into memory.
@@ -211,11 +214,11 @@ struct Meta {
 impl Sac {
     fn weight_tensors(&self) -> Result<Vec<(String, F32View<'static>)>> {
         let mut out = Vec::new();
-        for (group, prefix) in [(&self.actor, ""), (&self.critic, "")] {
+        for group in [&self.actor, &self.critic] {
             let vals = kernels::to_host(&group.flat_values()?)?;
             for s in &group.specs {
                 out.push((
-                    format!("{prefix}{}", s.name),
+                    s.name.clone(),
                     F32View::owned(s.shape.clone(), &vals[s.offset..s.offset + s.len()]),
                 ));
             }

@@ -449,7 +449,6 @@ pub fn linear_grad_x(
     if gx.rank() == 2 {
         r = r.sum(0)?;
     }
-    let _ = (rows, o);
     if let Some(m) = mask {
         r = (r * m.gt(0f64)?.to_dtype(DType::F32)?)?;
     }

@@ -685,9 +685,8 @@ impl Sac {
         if !transfer.alpha {
             self.reset_alpha()?;
         } else {
-            if let EntCoefConfig::Fixed(a) = config.ent_coef {
+            if let EntCoefConfig::Fixed(_) = config.ent_coef {
                 // A fixed coefficient is part of the new configuration, not learned state.
-                let _ = a;
                 self.reset_alpha()?;
             } else if !transfer.optimizer {
                 let la = kernels::to_host(&self.log_alpha.flat_values()?)?[0];
