@@ -17,6 +17,7 @@
 use super::model::RuleSet;
 use super::similarity::{Metric, TaskVectors};
 use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 use std::fmt;
 
 /// Similarities to the target closer than this are equal (no rise).
@@ -121,9 +122,8 @@ struct Search<'a> {
     max_pre: usize,
     top: usize,
     min_after: u64,
-    best: Vec<Chain>,
-    /// Declaration indices of each kept chain, for the final tie-break.
-    best_keys: Vec<Vec<usize>>,
+    /// The best chains so far; the top of the heap is the worst of them.
+    best: BinaryHeap<Ranked>,
     seen: u64,
     pruned: u64,
 }
@@ -148,7 +148,7 @@ impl Search<'_> {
         if self.best.len() < self.top {
             None
         } else {
-            self.best.last().map(|c| c.total)
+            self.best.peek().map(|r| r.chain.total)
         }
     }
 
@@ -210,18 +210,37 @@ impl Search<'_> {
             episodes: steps.iter().map(|s| s.2).collect(),
             total,
         };
-        let at = self
-            .best
-            .iter()
-            .zip(&self.best_keys)
-            .position(|(c, k)| rank(&chain, &tasks_idx, c, k) == Ordering::Less)
-            .unwrap_or(self.best.len());
-        if at < self.top {
-            self.best.insert(at, chain);
-            self.best_keys.insert(at, tasks_idx);
-            self.best.truncate(self.top);
-            self.best_keys.truncate(self.top);
+        self.best.push(Ranked { chain, key: tasks_idx });
+        if self.best.len() > self.top {
+            self.best.pop();
         }
+    }
+}
+
+/// A kept chain, ordered by [`rank`] (greater = worse).
+struct Ranked {
+    chain: Chain,
+    /// Declaration indices of its tasks, for the last tie-break.
+    key: Vec<usize>,
+}
+
+impl PartialEq for Ranked {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Ranked {}
+
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ranked {
+    fn cmp(&self, other: &Self) -> Ordering {
+        rank(&self.chain, &self.key, &other.chain, &other.key)
     }
 }
 
@@ -307,8 +326,7 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
         max_pre: req.max_stages - 1,
         top: req.top,
         min_after: u64::from(req.rules.min_after().unwrap_or(0)),
-        best: Vec::new(),
-        best_keys: Vec::new(),
+        best: BinaryHeap::new(),
         seen: 0,
         pruned: 0,
     };
@@ -324,7 +342,7 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
         });
     }
     Ok(Generated {
-        chains: search.best,
+        chains: search.best.into_sorted_vec().into_iter().map(|r| r.chain).collect(),
         chains_seen: search.seen,
         pruned: search.pruned,
         rejected,
