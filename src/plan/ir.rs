@@ -146,7 +146,8 @@ pub struct Stage {
 }
 
 /// When a stage ends. Checked at episode ends.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// (`Deserialize`: by hand in `plan::tagged`, keeping written numbers.)
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Transition {
     /// After exactly this many episodes.
@@ -200,7 +201,8 @@ pub struct Params {
     pub hidden: Vec<u32>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// (`Deserialize`: by hand in `plan::tagged`, keeping written numbers.)
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
 pub enum EntCoef {
     Fixed {
@@ -212,7 +214,8 @@ pub enum EntCoef {
     },
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// (`Deserialize`: by hand in `plan::tagged`, keeping written numbers.)
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TargetEntropy {
     /// −dim(action).

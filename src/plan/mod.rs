@@ -7,6 +7,7 @@ mod compilation;
 pub mod ir;
 pub mod json_pos;
 mod load;
+mod tagged;
 mod write;
 
 pub use compilation::{

@@ -128,7 +128,10 @@ pub enum Builtin {
 
 /// A compiled expression. Type-correct by construction (the checker ran before lowering);
 /// the evaluator still reports a mismatch as an [`EvalError`] instead of panicking.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// `Deserialize` is written by hand in `plan::tagged` (serde's derive for tagged enums
+/// would turn `1e-4` into `0.0001`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Expr {
     Num {
@@ -162,7 +165,9 @@ pub enum Expr {
 /// One item of a task's reward: a weighted component, or a gate choosing between two sums.
 ///
 /// A negated gate (`- when c { 125 hori }`) is lowered by negating the weights inside it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// `Deserialize`: see [`Expr`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RewardItem {
     Term {
