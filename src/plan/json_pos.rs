@@ -207,8 +207,8 @@ impl Scanner<'_> {
     }
 }
 
-/// The innermost value containing `offset` (end inclusive, so a position just after a
-/// value, where serde reports type errors, names that value).
+/// The innermost value containing the byte at `offset` (serde_json reports an error at the
+/// last character it read: a value's closing quote, an object's closing brace).
 pub fn path_at(text: &str, offset: usize) -> JsonPath {
     struct Innermost {
         offset: usize,
@@ -217,15 +217,12 @@ pub fn path_at(text: &str, offset: usize) -> JsonPath {
     impl Visit for Innermost {
         fn value(&mut self, path: &[Seg], start: usize, end: usize) -> bool {
             if start <= self.offset
-                && self.offset <= end
+                && self.offset < end
                 && (path.len() > self.best.len() || self.best.is_empty())
             {
                 self.best = path.to_vec();
             }
             false
-        }
-        fn enter(&mut self, _path: &[Seg], start: usize) -> bool {
-            start > self.offset
         }
     }
     let mut v = Innermost {
@@ -295,8 +292,10 @@ mod tests {
     fn finds_the_innermost_value() {
         let at = TEXT.find("[1, 2]").unwrap() + 4;
         assert_eq!(path_at(TEXT, at).to_string(), "stages[0].n[1]");
-        let after_x = TEXT.find("\"x\"").unwrap() + 3;
-        assert_eq!(path_at(TEXT, after_x).to_string(), "stages[0].task");
+        let quote_of_x = TEXT.find("\"x\"").unwrap() + 2;
+        assert_eq!(path_at(TEXT, quote_of_x).to_string(), "stages[0].task");
+        let brace = TEXT.find("]},").unwrap() + 1;
+        assert_eq!(path_at(TEXT, brace).to_string(), "stages[0]");
         assert_eq!(path_at(TEXT, 0).to_string(), "(top level)");
     }
 
@@ -305,6 +304,6 @@ mod tests {
         let off = offset_of(TEXT, 4, 6);
         assert_eq!(line_col(TEXT, off), (4, 6));
         // Truncated text does not panic.
-        assert_eq!(path_at("{\"a\": [1, 2", 8).to_string(), "a[0]");
+        assert_eq!(path_at("{\"a\": [1, 2", 7).to_string(), "a[0]");
     }
 }

@@ -94,6 +94,30 @@ pub fn parse_plan(text: &str, file: &Path) -> Result<Plan, PlanLoadError> {
     struct Probe {
         kcac_plan: Option<serde_json::Value>,
     }
+    if !text.trim_start().starts_with('{') {
+        return Err(match serde_json::from_str::<serde_json::Value>(text) {
+            Ok(v) => {
+                let what = match v {
+                    serde_json::Value::Array(_) => "an array",
+                    serde_json::Value::String(_) => "a string",
+                    serde_json::Value::Number(_) => "a number",
+                    serde_json::Value::Bool(_) => "a boolean",
+                    serde_json::Value::Null => "null",
+                    serde_json::Value::Object(_) => "an object",
+                };
+                err(PlanLoadErrorKind::Version, None, Some(0), format!("not a kcac plan: expected a JSON object, found {what}"))
+            }
+            Err(e) => {
+                let offset = json_pos::offset_of(text, e.line(), e.column());
+                let message = if e.classify() == serde_json::error::Category::Eof {
+                    "the plan is empty or ends early (truncated?)".to_string()
+                } else {
+                    format!("not valid JSON: {}", strip_position(&e))
+                };
+                err(PlanLoadErrorKind::Syntax, None, Some(offset), message)
+            }
+        });
+    }
     let probe: Probe = match serde_json::from_str(text) {
         Ok(p) => p,
         Err(e) => {
