@@ -210,7 +210,10 @@ impl Search<'_> {
             episodes: steps.iter().map(|s| s.2).collect(),
             total,
         };
-        self.best.push(Ranked { chain, key: tasks_idx });
+        self.best.push(Ranked {
+            chain,
+            key: tasks_idx,
+        });
         if self.best.len() > self.top {
             self.best.pop();
         }
@@ -342,7 +345,12 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
         });
     }
     Ok(Generated {
-        chains: search.best.into_sorted_vec().into_iter().map(|r| r.chain).collect(),
+        chains: search
+            .best
+            .into_sorted_vec()
+            .into_iter()
+            .map(|r| r.chain)
+            .collect(),
         chains_seen: search.seen,
         pruned: search.pruned,
         rejected,

@@ -105,7 +105,12 @@ pub fn parse_plan(text: &str, file: &Path) -> Result<Plan, PlanLoadError> {
                     serde_json::Value::Null => "null",
                     serde_json::Value::Object(_) => "an object",
                 };
-                err(PlanLoadErrorKind::Version, None, Some(0), format!("not a kcac plan: expected a JSON object, found {what}"))
+                err(
+                    PlanLoadErrorKind::Version,
+                    None,
+                    Some(0),
+                    format!("not a kcac plan: expected a JSON object, found {what}"),
+                )
             }
             Err(e) => {
                 let offset = json_pos::offset_of(text, e.line(), e.column());

@@ -1,12 +1,15 @@
 //! The plan IR (the contract), its building from the checked model, and its loader.
 //!
-//! Front doors: [`load_plan`] reads and validates a plan file; [`Compilation::plan`] builds
-//! one from a checked compilation.
+//! Front doors: [`compile_file`] (a `.kcac` file to a plan), [`load_compilation`] (to the
+//! checked compilation, for similarity and G), [`load_plan`] (read and validate a plan
+//! file), [`plan_from_path`] (either, by extension), [`plan_to_json`] (the byte-stable text).
 
 mod compilation;
+mod front;
 pub mod ir;
 pub mod json_pos;
 mod load;
+pub mod lower;
 mod tagged;
 mod write;
 
@@ -14,6 +17,10 @@ pub use compilation::{
     benchmark_scene, ordered_placements, scene, seconds_to_steps, BuildError, Compilation,
     ComponentDecl, EpisodeLength, TaskDecl,
 };
+pub use front::{
+    compile_file, load_compilation, plan_from_path, CompileFailure, Loaded, PlanSourceError,
+};
 pub use ir::*;
 pub use load::{load_plan, parse_plan, validate, Issue, PlanLoadError, PlanLoadErrorKind};
+pub use lower::{DEFAULT_EVALUATION, DEFAULT_SEEDS};
 pub use write::{plan_to_json, value_to_json};

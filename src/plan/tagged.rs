@@ -59,8 +59,9 @@ fn split<'de, D: Deserializer<'de>>(d: D, tag: &'static str) -> Result<(String, 
             if found.is_some() {
                 return Err(de::Error::duplicate_field(tag));
             }
-            let value: String = serde_json::from_str(v.get())
-                .map_err(|_| de::Error::custom(format!("`{tag}` must be a string, found {}", v.get())))?;
+            let value: String = serde_json::from_str(v.get()).map_err(|_| {
+                de::Error::custom(format!("`{tag}` must be a string, found {}", v.get()))
+            })?;
             found = Some(value);
         } else {
             if rest.len() > 1 {
@@ -89,7 +90,10 @@ fn fields<T: DeserializeOwned, E: de::Error>(variant: &str, text: &str) -> Resul
     } else {
         serde_json::from_str(text).map_err(|e| {
             let s = e.to_string();
-            let s = s.rfind(" at line ").map_or(s.as_str(), |i| &s[..i]).to_string();
+            let s = s
+                .rfind(" at line ")
+                .map_or(s.as_str(), |i| &s[..i])
+                .to_string();
             E::custom(format!("in `{variant}`: {s}"))
         })
     };
@@ -141,24 +145,43 @@ impl<'de> Deserialize<'de> for Expr {
         }
         let (op, rest) = split(d, "op")?;
         Ok(match op.as_str() {
-            "num" => Expr::Num { value: fields::<NumF, D::Error>(&op, &rest)?.value },
-            "vec3" => Expr::Vec3 { items: fields::<Vec3F, D::Error>(&op, &rest)?.items },
-            "entity" => Expr::Entity { entity: fields::<EntityF, D::Error>(&op, &rest)?.entity },
+            "num" => Expr::Num {
+                value: fields::<NumF, D::Error>(&op, &rest)?.value,
+            },
+            "vec3" => Expr::Vec3 {
+                items: fields::<Vec3F, D::Error>(&op, &rest)?.items,
+            },
+            "entity" => Expr::Entity {
+                entity: fields::<EntityF, D::Error>(&op, &rest)?.entity,
+            },
             "field" => {
                 let f: FieldF = fields(&op, &rest)?;
-                Expr::Field { of: f.of, axis: f.axis }
+                Expr::Field {
+                    of: f.of,
+                    axis: f.axis,
+                }
             }
             "unary" => {
                 let f: UnaryF = fields(&op, &rest)?;
-                Expr::Unary { unary: f.unary, arg: f.arg }
+                Expr::Unary {
+                    unary: f.unary,
+                    arg: f.arg,
+                }
             }
             "binary" => {
                 let f: BinaryF = fields(&op, &rest)?;
-                Expr::Binary { binary: f.binary, lhs: f.lhs, rhs: f.rhs }
+                Expr::Binary {
+                    binary: f.binary,
+                    lhs: f.lhs,
+                    rhs: f.rhs,
+                }
             }
             "call" => {
                 let f: CallF = fields(&op, &rest)?;
-                Expr::Call { call: f.call, args: f.args }
+                Expr::Call {
+                    call: f.call,
+                    args: f.args,
+                }
             }
             other => {
                 return Err(de::Error::unknown_variant(
@@ -189,11 +212,18 @@ impl<'de> Deserialize<'de> for RewardItem {
         Ok(match kind.as_str() {
             "term" => {
                 let f: TermF = fields(&kind, &rest)?;
-                RewardItem::Term { weight: f.weight, component: f.component }
+                RewardItem::Term {
+                    weight: f.weight,
+                    component: f.component,
+                }
             }
             "gate" => {
                 let f: GateF = fields(&kind, &rest)?;
-                RewardItem::Gate { when: f.when, then: f.then, otherwise: f.otherwise }
+                RewardItem::Gate {
+                    when: f.when,
+                    then: f.then,
+                    otherwise: f.otherwise,
+                }
             }
             other => return Err(de::Error::unknown_variant(other, &["term", "gate"])),
         })
@@ -218,10 +248,18 @@ impl<'de> Deserialize<'de> for Transition {
         }
         let (kind, rest) = split(d, "kind")?;
         Ok(match kind.as_str() {
-            "episodes" => Transition::Episodes { episodes: fields::<EpisodesF, D::Error>(&kind, &rest)?.episodes },
+            "episodes" => Transition::Episodes {
+                episodes: fields::<EpisodesF, D::Error>(&kind, &rest)?.episodes,
+            },
             "metric" => {
                 let f: MetricF = fields(&kind, &rest)?;
-                Transition::Metric { metric: f.metric, cmp: f.cmp, threshold: f.threshold, window: f.window, at_most: f.at_most }
+                Transition::Metric {
+                    metric: f.metric,
+                    cmp: f.cmp,
+                    threshold: f.threshold,
+                    window: f.window,
+                    at_most: f.at_most,
+                }
             }
             other => return Err(de::Error::unknown_variant(other, &["episodes", "metric"])),
         })
@@ -242,8 +280,12 @@ impl<'de> Deserialize<'de> for EntCoef {
         }
         let (mode, rest) = split(d, "mode")?;
         Ok(match mode.as_str() {
-            "fixed" => EntCoef::Fixed { value: fields::<FixedF, D::Error>(&mode, &rest)?.value },
-            "auto" => EntCoef::Auto { init: fields::<AutoF, D::Error>(&mode, &rest)?.init },
+            "fixed" => EntCoef::Fixed {
+                value: fields::<FixedF, D::Error>(&mode, &rest)?.value,
+            },
+            "auto" => EntCoef::Auto {
+                init: fields::<AutoF, D::Error>(&mode, &rest)?.init,
+            },
             other => return Err(de::Error::unknown_variant(other, &["fixed", "auto"])),
         })
     }
@@ -265,7 +307,9 @@ impl<'de> Deserialize<'de> for TargetEntropy {
                 let AutoF {} = fields(&mode, &rest)?;
                 TargetEntropy::Auto
             }
-            "value" => TargetEntropy::Value { value: fields::<ValueF, D::Error>(&mode, &rest)?.value },
+            "value" => TargetEntropy::Value {
+                value: fields::<ValueF, D::Error>(&mode, &rest)?.value,
+            },
             other => return Err(de::Error::unknown_variant(other, &["auto", "value"])),
         })
     }
@@ -294,19 +338,36 @@ mod tests {
                 Expr::Binary {
                     binary: BinaryOp::Sub,
                     lhs: Box::new(Expr::Num { value: n("1") }),
-                    rhs: Box::new(Expr::Field { of: Box::new(Expr::Entity { entity: Entity::Block2 }), axis: Axis::Z }),
+                    rhs: Box::new(Expr::Field {
+                        of: Box::new(Expr::Entity {
+                            entity: Entity::Block2,
+                        }),
+                        axis: Axis::Z,
+                    }),
                 },
                 Expr::Num { value: n("0.30") },
-                Expr::Unary { unary: UnaryOp::Neg, arg: Box::new(Expr::Num { value: n("1e-4") }) },
+                Expr::Unary {
+                    unary: UnaryOp::Neg,
+                    arg: Box::new(Expr::Num { value: n("1e-4") }),
+                },
             ],
         };
         round_trip(&e);
         round_trip(&vec![RewardItem::Gate {
             when: e.clone(),
-            then: vec![RewardItem::Term { weight: n("-750"), component: "end".into() }],
+            then: vec![RewardItem::Term {
+                weight: n("-750"),
+                component: "end".into(),
+            }],
             otherwise: vec![],
         }]);
-        round_trip(&Transition::Metric { metric: Metric::Success, cmp: Cmp::Ge, threshold: n("0.90"), window: 5, at_most: 9 });
+        round_trip(&Transition::Metric {
+            metric: Metric::Success,
+            cmp: Cmp::Ge,
+            threshold: n("0.90"),
+            window: 5,
+            at_most: 9,
+        });
         round_trip(&Transition::Episodes { episodes: 3 });
         round_trip(&EntCoef::Auto { init: n("1e-1") });
         round_trip(&EntCoef::Fixed { value: n("1E-3") });
@@ -325,8 +386,11 @@ mod tests {
         assert!(err(r#"{"op": "num", "value": 1, "x": 2}"#).contains("unknown field `x`"));
         assert!(err(r#"{"op": 3}"#).contains("`op` must be a string"));
         // Deep nesting is refused, not a stack overflow.
-        let deep = format!("{}{}", r#"{"op": "unary", "unary": "neg", "arg": "#.repeat(400), r#"{"op": "num", "value": 1}"#)
-            + &"}".repeat(400);
+        let deep = format!(
+            "{}{}",
+            r#"{"op": "unary", "unary": "neg", "arg": "#.repeat(400),
+            r#"{"op": "num", "value": 1}"#
+        ) + &"}".repeat(400);
         assert!(err(&deep).contains("nested too deeply") || err(&deep).contains("recursion limit"));
     }
 }

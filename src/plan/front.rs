@@ -1,0 +1,206 @@
+//! The front doors: a `.kcac` file to a checked [`Compilation`] or a [`Plan`]; a path of
+//! either kind to a plan.
+
+use super::compilation::{BuildError, Compilation};
+use super::ir::Plan;
+use super::load::{load_plan, PlanLoadError, PlanLoadErrorKind};
+use super::lower::lower;
+use crate::analysis::model::At;
+use crate::check::{self, Diagnostic, SourceFile};
+use crate::syntax::Span;
+use std::fmt;
+use std::path::Path;
+use std::sync::Arc;
+
+/// Why a `.kcac` file gave no plan: the checker's diagnostics, or problems found while
+/// building the plan, as diagnostics at their source spans where they have one.
+#[derive(Debug, Clone)]
+pub enum CompileFailure {
+    /// The file (or an import) has errors; every diagnostic found, warnings included.
+    Check {
+        diagnostics: Vec<Diagnostic>,
+        io: bool,
+    },
+    /// The program checked but no plan could be built from it.
+    Build {
+        error: BuildError,
+        diagnostics: Vec<Diagnostic>,
+    },
+}
+
+impl CompileFailure {
+    pub fn diagnostics(&self) -> &[Diagnostic] {
+        match self {
+            CompileFailure::Check { diagnostics, .. }
+            | CompileFailure::Build { diagnostics, .. } => diagnostics,
+        }
+    }
+
+    /// The root file could not be read at all (a usage or I/O problem, not a finding).
+    pub fn is_io(&self) -> bool {
+        matches!(self, CompileFailure::Check { io: true, .. })
+    }
+}
+
+impl fmt::Display for CompileFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut first = true;
+        for d in self.diagnostics().iter().filter(|d| d.is_error()) {
+            if !first {
+                writeln!(f)?;
+            }
+            first = false;
+            write!(f, "{d}")?;
+            if let Some(h) = &d.help {
+                write!(f, "\n  help: {h}")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for CompileFailure {}
+
+/// A checked file: its compilation, the source texts (for diagnostics) and any warnings.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    pub compilation: Compilation,
+    pub sources: Vec<Arc<SourceFile>>,
+    pub warnings: Vec<Diagnostic>,
+}
+
+impl Loaded {
+    /// The plan of a curriculum (see [`Compilation::plan`]), with build errors as
+    /// diagnostics.
+    pub fn plan(&self, curriculum: Option<&str>) -> Result<Plan, CompileFailure> {
+        self.compilation.plan(curriculum).map_err(|error| {
+            let diagnostics = self.diagnose(&error);
+            CompileFailure::Build { error, diagnostics }
+        })
+    }
+
+    fn at_diag(&self, d: Diagnostic, at: At, label: &str) -> Diagnostic {
+        match self.sources.get(at.file) {
+            Some(f) if at.span.1 > at.span.0 => d.at(f, Span::new(at.span.0, at.span.1), label),
+            _ => d,
+        }
+    }
+
+    /// Diagnostics for a build error, placed at their source spans.
+    pub fn diagnose(&self, e: &BuildError) -> Vec<Diagnostic> {
+        let root = self.sources.first();
+        match e {
+            BuildError::UnknownCurriculum { name, available } => {
+                let mut d = Diagnostic::error(
+                    "kcac::plan::unknown_curriculum",
+                    format!("no curriculum `{name}`"),
+                );
+                d.file = root.cloned();
+                vec![d.with_help(if available.is_empty() {
+                    "the file declares no curricula".to_string()
+                } else {
+                    format!("the file declares: {}", available.join(", "))
+                })]
+            }
+            BuildError::AmbiguousCurriculum { available } => {
+                let mut d = Diagnostic::error(
+                    "kcac::plan::which_curriculum",
+                    format!(
+                        "the file declares {} curricula; pick one with --curriculum NAME",
+                        available.len()
+                    ),
+                );
+                d.file = root.cloned();
+                vec![d.with_help(format!("the file declares: {}", available.join(", ")))]
+            }
+            BuildError::Schedule { errors, .. } => errors
+                .iter()
+                .map(|s| {
+                    let mut d = Diagnostic::error("kcac::plan::schedule", s.message.clone());
+                    if let Some(h) = &s.help {
+                        d = d.with_help(h.clone());
+                    }
+                    self.at_diag(d, s.at, "here")
+                })
+                .collect(),
+            BuildError::Episode { task, at, message } => {
+                let d =
+                    Diagnostic::error("kcac::plan::episode", format!("task `{task}`: {message}"));
+                vec![self.at_diag(d, *at, "this task")]
+            }
+        }
+    }
+}
+
+/// Check `path` (with its imports) and lower it. The path is recorded as given.
+pub fn load_compilation(path: &Path) -> Result<Loaded, CompileFailure> {
+    let out = check::check_files(&[path.to_path_buf()]);
+    let io = !out.io_errors.is_empty();
+    let program = out.files.into_iter().next().and_then(|f| f.program);
+    match program {
+        Some(program) => {
+            let shown = path.to_string_lossy().replace('\\', "/");
+            Ok(Loaded {
+                compilation: lower(&program, &shown),
+                sources: program.files.clone(),
+                warnings: out.diagnostics,
+            })
+        }
+        None => Err(CompileFailure::Check {
+            diagnostics: out.diagnostics,
+            io,
+        }),
+    }
+}
+
+/// The plan of `curriculum` in a `.kcac` file: by name, or the only one; with no curriculum
+/// in the file and `None`, a plan with every task and no stages.
+pub fn compile_file(path: &Path, curriculum: Option<&str>) -> Result<Plan, CompileFailure> {
+    load_compilation(path)?.plan(curriculum)
+}
+
+/// A plan from either a `.kcac` file (compiled) or a plan `.json` (loaded and validated).
+#[derive(Debug, Clone)]
+pub enum PlanSourceError {
+    Compile(CompileFailure),
+    Load(PlanLoadError),
+}
+
+impl fmt::Display for PlanSourceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanSourceError::Compile(c) => c.fmt(f),
+            PlanSourceError::Load(l) => l.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for PlanSourceError {}
+
+/// By extension: `.json` is a plan, anything else is `.kcac` source. For a plan,
+/// `curriculum` (when given) must be the one it holds.
+pub fn plan_from_path(path: &Path, curriculum: Option<&str>) -> Result<Plan, PlanSourceError> {
+    let is_json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    if !is_json {
+        return compile_file(path, curriculum).map_err(PlanSourceError::Compile);
+    }
+    let plan = load_plan(path).map_err(PlanSourceError::Load)?;
+    if let Some(want) = curriculum {
+        if plan.curriculum != want {
+            return Err(PlanSourceError::Load(PlanLoadError {
+                file: path.to_path_buf(),
+                kind: PlanLoadErrorKind::Inconsistent,
+                json_path: Some("curriculum".into()),
+                line: None,
+                column: None,
+                message: format!(
+                    "this plan is for curriculum `{}`, not `{want}`",
+                    plan.curriculum
+                ),
+            }));
+        }
+    }
+    Ok(plan)
+}
