@@ -130,7 +130,8 @@ fn golden_plans() {
                 }
             };
             let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
-            for cur in loaded.compilation.curriculum_names() {
+            // A curriculum is pinned under the file that declares it, not under every importer.
+            for cur in loaded.compilation.own_curriculum_names() {
                 let name = format!("{stem}__{cur}.json");
                 expected.insert(name.clone());
                 let text = match loaded.plan(Some(&cur)) {

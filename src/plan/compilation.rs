@@ -171,6 +171,15 @@ impl Compilation {
         self.curricula.iter().map(|c| c.name.clone()).collect()
     }
 
+    /// The curricula declared in the root file itself (not in an import).
+    pub fn own_curriculum_names(&self) -> Vec<String> {
+        self.curricula
+            .iter()
+            .filter(|c| c.at.file == 0)
+            .map(|c| c.name.clone())
+            .collect()
+    }
+
     /// Control steps per episode of a task.
     pub fn episode_steps(&self, task: &TaskDecl) -> Result<u32, BuildError> {
         let bad = |message: String| BuildError::Episode {
@@ -200,8 +209,9 @@ impl Compilation {
             .map_err(|_| bad(format!("{steps} control steps per episode is too many")))
     }
 
-    /// Pick the curriculum a plan is for: by name, or the only one. `Ok(None)` when the
-    /// compilation has none and none was asked for.
+    /// Pick the curriculum a plan is for: by name; or, with `None`, the only one the root file
+    /// declares (or the only one of the compilation, when the root declares none).
+    /// `Ok(None)` when the compilation has none and none was asked for.
     pub fn select(&self, curriculum: Option<&str>) -> Result<Option<&CurriculumSpec>, BuildError> {
         match curriculum {
             Some(name) => self
@@ -213,13 +223,19 @@ impl Compilation {
                     name: name.to_string(),
                     available: self.curriculum_names(),
                 }),
-            None => match self.curricula.len() {
-                0 => Ok(None),
-                1 => Ok(Some(&self.curricula[0])),
-                _ => Err(BuildError::AmbiguousCurriculum {
-                    available: self.curriculum_names(),
-                }),
-            },
+            // The root file's own curricula first: an import's are reachable by name.
+            None => {
+                let own: Vec<&CurriculumSpec> =
+                    self.curricula.iter().filter(|c| c.at.file == 0).collect();
+                match (own.as_slice(), self.curricula.len()) {
+                    ([only], _) => Ok(Some(only)),
+                    ([], 0) => Ok(None),
+                    ([], 1) => Ok(Some(&self.curricula[0])),
+                    _ => Err(BuildError::AmbiguousCurriculum {
+                        available: self.curriculum_names(),
+                    }),
+                }
+            }
         }
     }
 
