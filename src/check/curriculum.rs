@@ -25,7 +25,16 @@ impl Checker<'_> {
         if v.fract() == 0.0 && v >= lo && v <= u32::MAX as f64 {
             Some(v as u32)
         } else {
-            self.range(file, n.span, &format!("{what}, found {}", n.num.text));
+            let limit = if v > u32::MAX as f64 {
+                format!(" and at most {}", u32::MAX)
+            } else {
+                String::new()
+            };
+            self.range(
+                file,
+                n.span,
+                &format!("{what}{limit}, found {}", n.num.text),
+            );
             None
         }
     }
@@ -253,11 +262,16 @@ impl Checker<'_> {
     pub(crate) fn seeds(&mut self, file: usize, s: &ast::Seeds) -> Option<model::Seeds> {
         match s {
             ast::Seeds::Count { count, span } => {
-                let n = self.whole_count(file, count, 1.0, "`seeds N` runs N ≥ 1 seeds")?;
-                if n > 100_000 {
-                    self.range(file, count.span, "`seeds N` is at most 100000");
+                let v = count.num.value;
+                if !(v.fract() == 0.0 && (1.0..=100_000.0).contains(&v)) {
+                    self.range(
+                        file,
+                        count.span,
+                        &format!("`seeds N` runs 1 to 100000 seeds, found {}", count.num.text),
+                    );
                     return None;
                 }
+                let n = v as u32;
                 Some(model::Seeds {
                     values: (0..n as u64).collect(),
                     loc: self.loc(file, *span),

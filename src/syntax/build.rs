@@ -79,7 +79,11 @@ fn too_deep(span: Span, what: &str, limit: usize) -> SyntaxError {
         message: format!("{what} nests more than {limit} deep"),
         span,
         label: "too deep".into(),
-        help: Some("split it into smaller components".into()),
+        help: Some(if what.contains("gate") || what.contains("else when") {
+            "flatten it: combine conditions with `and` / `or` instead of nesting gates".into()
+        } else {
+            "split it into smaller components".into()
+        }),
     }
 }
 
