@@ -12,7 +12,7 @@ pub const WIDTH: usize = 100;
 pub fn plan_to_json(plan: &Plan) -> String {
     let compact = serde_json::to_string(plan).expect("a plan always serializes");
     let mut out = String::with_capacity(compact.len() * 2);
-    let tree = parse(compact.as_bytes(), &mut 0);
+    let tree = parse(&compact, &mut 0);
     write(&tree, 0, &mut out);
     out.push('\n');
     out
@@ -22,7 +22,7 @@ pub fn plan_to_json(plan: &Plan) -> String {
 pub fn value_to_json<T: serde::Serialize>(value: &T) -> String {
     let compact = serde_json::to_string(value).expect("serializable");
     let mut out = String::new();
-    let tree = parse(compact.as_bytes(), &mut 0);
+    let tree = parse(&compact, &mut 0);
     write(&tree, 0, &mut out);
     out.push('\n');
     out
@@ -51,8 +51,8 @@ impl Node<'_> {
 }
 
 // The input is serde_json's compact output, so it is valid JSON without whitespace.
-fn parse<'a>(b: &'a [u8], i: &mut usize) -> Node<'a> {
-    let text = std::str::from_utf8(b).expect("serde_json writes UTF-8");
+fn parse<'a>(text: &'a str, i: &mut usize) -> Node<'a> {
+    let b = text.as_bytes();
     match b[*i] {
         b'[' => {
             *i += 1;
@@ -62,7 +62,7 @@ fn parse<'a>(b: &'a [u8], i: &mut usize) -> Node<'a> {
                 return Node::Array(items, 2);
             }
             loop {
-                items.push(parse(b, i));
+                items.push(parse(text, i));
                 let c = b[*i];
                 *i += 1;
                 if c == b']' {
@@ -84,7 +84,7 @@ fn parse<'a>(b: &'a [u8], i: &mut usize) -> Node<'a> {
                 skip_string(b, i);
                 let key = &text[start..*i];
                 *i += 1; // ':'
-                let v = parse(b, i);
+                let v = parse(text, i);
                 fields.push((key, v));
                 let c = b[*i];
                 *i += 1;
