@@ -21,7 +21,8 @@ pub struct Plan {
     /// Schema version; first key of the file.
     pub kcac_plan: u32,
     pub source: Source,
-    /// The curriculum this plan runs.
+    /// The curriculum this plan runs; `""` in a plan of every task and no stages (a file
+    /// without curricula, for `kcacc sim`).
     pub curriculum: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub doc: Option<String>,
