@@ -61,10 +61,64 @@ impl Serialize for Num {
 
 impl<'de> Deserialize<'de> for Num {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Num, D::Error> {
-        let raw: Box<RawValue> = Deserialize::deserialize(d)?;
-        let text = raw.get().trim();
-        Num::parse(text)
-            .ok_or_else(|| D::Error::custom(format!("expected a finite number, found `{text}`")))
+        // Ask for the raw text, as `Box<RawValue>` does, so that a number keeps its written
+        // digits. Inside an internally tagged enum (`Expr`, `RewardItem`, ...) serde has
+        // already buffered the value and can only offer the number itself: keep its value.
+        d.deserialize_newtype_struct(RAW_VALUE_TOKEN, NumVisitor)
+    }
+}
+
+/// serde_json's name for the raw-value protocol (`serde_json::value::RawValue`).
+const RAW_VALUE_TOKEN: &str = "$serde_json::private::RawValue";
+
+struct NumVisitor;
+
+impl<'de> serde::de::Visitor<'de> for NumVisitor {
+    type Value = Num;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a finite number")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Num, A::Error> {
+        match map.next_key::<String>()? {
+            Some(key) if key == RAW_VALUE_TOKEN => {
+                let raw: String = map.next_value()?;
+                let text = raw.trim();
+                Num::parse(text).ok_or_else(|| {
+                    A::Error::custom(format!("expected a finite number, found `{text}`"))
+                })
+            }
+            _ => Err(A::Error::custom(
+                "expected a finite number, found an object",
+            )),
+        }
+    }
+
+    fn visit_newtype_struct<D: Deserializer<'de>>(self, d: D) -> Result<Num, D::Error> {
+        d.deserialize_any(self)
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Num, E> {
+        Ok(Num {
+            value: v as f64,
+            text: v.to_string(),
+        })
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Num, E> {
+        Ok(Num {
+            value: v as f64,
+            text: v.to_string(),
+        })
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Num, E> {
+        if v.is_finite() {
+            Ok(Num::computed(v))
+        } else {
+            Err(E::custom(format!("expected a finite number, found {v}")))
+        }
     }
 }
 
@@ -83,5 +137,23 @@ mod tests {
         assert_eq!(Num::computed(60.0).text, "60");
         assert!(Num::parse(".5").is_none());
         assert!(Num::parse("1e400").is_none());
+    }
+
+    #[test]
+    fn reads_back_inside_tagged_enums() {
+        // serde buffers internally tagged enums; the raw text is gone there, the value is not.
+        #[derive(serde::Deserialize)]
+        #[serde(tag = "kind")]
+        enum Tagged {
+            Term { weight: Num },
+        }
+        let Tagged::Term { weight } =
+            serde_json::from_str(r#"{"kind":"Term","weight":1e-4}"#).unwrap();
+        assert_eq!(weight.value, 1e-4);
+        let Tagged::Term { weight } =
+            serde_json::from_str(r#"{"kind":"Term","weight":-750}"#).unwrap();
+        assert_eq!((weight.value, weight.text.as_str()), (-750.0, "-750"));
+        assert!(serde_json::from_str::<Num>(r#"{"a": 1}"#).is_err());
+        assert!(serde_json::from_str::<Num>(r#""1""#).is_err());
     }
 }

@@ -20,21 +20,36 @@ fn placements_apply_blocks_then_goals_in_order() {
     let mut o = obs();
     env.reset(0, &mut o).unwrap();
     let s = env.observables();
-    let b1 = s.blocks[0].position;
-    assert_eq!(s.goals[0].position, [0.0, 0.0, 0.0325]);
-    // goal_2 = goal_1 + [0, 0, 0.065], evaluated after goal_1 was placed.
+    // block_1 = goal_1 (the default goal_1), goal_2 = goal_1 + [0, 0, 0.065].
+    assert_eq!(env.layout().blocks[0].position, [-0.06, -0.06, 0.0325]);
+    assert!((s.blocks[0].position[0] + 0.06).abs() < 1e-6);
+    assert_eq!(s.goals[0].position, [-0.06, -0.06, 0.0325]);
     assert!((s.goals[1].position[2] - (0.0325 + 0.065)).abs() < 1e-12);
-    assert!(b1[2] > 0.03);
 
-    // A block placement comes before the goals even when written after them.
-    let mut task = stack_task(50);
-    task.placements
-        .push(place(Entity::Block1, vec3("0.05", "-0.05", "0.0325")));
+    // Blocks come before goals even when written after them, and each placement sees the
+    // layout so far: goal_1 = init(block_1) sees block_1 where the later line put it, and
+    // goal_2 = goal_1 + ... sees that goal_1.
+    let task = task(
+        "stack",
+        vec![
+            place(
+                Entity::Goal1,
+                call(Builtin::Init, vec![ent(Entity::Block1)]),
+            ),
+            place(
+                Entity::Goal2,
+                bin(BinaryOp::Add, ent(Entity::Goal1), vec3("0", "0", "0.065")),
+            ),
+            place(Entity::Block1, vec3("0.05", "-0.05", "0.0325")),
+        ],
+        50,
+    );
     let plan = plan_with(vec![task]);
     let mut env = TaskEnv::new(&plan, "stack").unwrap();
     env.reset(0, &mut o).unwrap();
     let s = env.observables();
     assert_eq!(s.goals[0].position, [0.05, -0.05, 0.0325]);
+    assert!((s.goals[1].position[2] - 0.0975).abs() < 1e-12);
     assert!((s.blocks[0].position[0] - 0.05).abs() < 1e-6);
 }
 

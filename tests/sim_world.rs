@@ -309,7 +309,7 @@ fn bad_layouts_are_setup_errors() {
 
     let bad = SimConfig {
         physics_hz: 0,
-        skip_frame: 3,
+        ..SimConfig::default()
     };
     assert!(matches!(
         World::new(bad, &Layout::default()),
@@ -324,6 +324,7 @@ fn skip_frame_sets_physics_steps_per_control_step() {
             SimConfig {
                 physics_hz: 250,
                 skip_frame: skip,
+                ..SimConfig::default()
             },
             &Layout::default(),
         )

@@ -28,6 +28,8 @@ pub struct TaskEnv {
     contributions: Vec<f64>,
     reward: f64,
     success_value: f64,
+    /// The layout of the last reset.
+    layout: Layout,
 }
 
 fn setup(what: impl Into<String>) -> EnvError {
@@ -65,6 +67,7 @@ impl TaskEnv {
         let config = SimConfig {
             physics_hz: scene.physics_hz,
             skip_frame: scene.skip_frame,
+            ..SimConfig::default()
         };
         if (config.control_dt() - scene.control_dt).abs() > 1e-9 {
             return Err(setup(format!(
@@ -137,10 +140,11 @@ impl TaskEnv {
             contributions: vec![0.0; n],
             reward: 0.0,
             success_value: 0.0,
+            layout: Layout::default(),
         };
         // Catch a bad scene or a malformed reward now rather than mid-training: lay the scene
         // out without jitter and evaluate the reward and success once.
-        let layout = env.layout(None)?;
+        let layout = env.lay_out(None)?;
         let snapshot = layout_observables(&layout);
         let frames = Frames {
             now: &snapshot,
@@ -159,7 +163,7 @@ impl TaskEnv {
 
     /// The layout of this task: the benchmark's default, then every placement in turn, each
     /// evaluated on the layout so far; jitter is drawn from `rng` when given.
-    fn layout(&self, mut rng: Option<&mut ChaCha8Rng>) -> Result<Layout, EnvError> {
+    fn lay_out(&self, mut rng: Option<&mut ChaCha8Rng>) -> Result<Layout, EnvError> {
         let mut layout = Layout::default();
         let mut snapshot = layout_observables(&layout);
         for p in &self.placements {
@@ -231,6 +235,11 @@ impl TaskEnv {
         self.success_value
     }
 
+    /// Where the blocks and goals were put at the last reset.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
     /// The snapshot of this step.
     pub fn observables(&self) -> &Observables {
         &self.now
@@ -253,6 +262,18 @@ impl TaskEnv {
     /// Seconds per control step.
     pub fn control_dt(&self) -> f64 {
         self.world.config().control_dt()
+    }
+
+    /// Change rapier's solver iterations per physics step (accuracy against speed); the
+    /// world is rebuilt and a reset is needed before stepping again.
+    pub fn set_solver_iterations(&mut self, iterations: usize) -> Result<(), EnvError> {
+        let config = SimConfig {
+            solver_iterations: iterations,
+            ..self.world.config()
+        };
+        self.world = World::new(config, &Layout::default())?;
+        self.running = false;
+        Ok(())
     }
 
     pub fn world(&self) -> &World {
@@ -289,8 +310,9 @@ impl Env for TaskEnv {
         }
         self.running = false;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let layout = self.layout(Some(&mut rng))?;
+        let layout = self.lay_out(Some(&mut rng))?;
         self.world.reset(&layout)?;
+        self.layout = layout;
         self.world.observe(&mut self.now);
         self.init = self.now;
         self.prev = self.now;

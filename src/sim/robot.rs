@@ -29,6 +29,12 @@ pub const LOWER_TO_TIP: [f64; 3] = [0.0, -0.008, -0.16];
 pub const JOINT_AXES: [[f64; 3]; 3] = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
 /// Fingertip sphere radius (m).
 pub const TIP_RADIUS: f64 = 0.0095;
+/// Collision capsules standing in for the link meshes (segment ends in the link frame,
+/// origin at the link's joint; radius in m). The fingertip sphere is exact.
+pub const MIDDLE_LINK_CAPSULE: [[f64; 3]; 2] = [[0.0, -0.019, -0.015], [0.0, -0.019, -0.145]];
+pub const MIDDLE_LINK_RADIUS: f64 = 0.011;
+pub const LOWER_LINK_CAPSULE: [[f64; 3]; 2] = [[0.0, -0.009, -0.02], [0.0, -0.008, -0.135]];
+pub const LOWER_LINK_RADIUS: f64 = 0.007;
 
 /// Hard joint limits of the URDF (upper, middle, lower).
 pub const URDF_LOWER: [f64; 3] = [

@@ -5,7 +5,8 @@
 //! [`super::robot`], offset by the gravity torque the PD must hold (the PD has no integral
 //! term). The grasp is a three-point pinch: one finger on one face of the block, the other
 //! two side by side on the opposite face, chosen among all 24 assignments as the one every
-//! fingertip can reach at the block, lifted, and above block_1.
+//! fingertip can reach at the block, lifted, and above block_1. While carrying, integrators
+//! on the block's measured position and roll correct slip and sag (docs/simulator.md).
 
 use super::layout::BLOCK_SIZE;
 use super::robot::{self, FINGERS, JOINTS, TIP_RADIUS};
@@ -43,7 +44,9 @@ pub enum Phase {
 pub struct ScriptParams {
     /// Gap between a fingertip's surface and the block face before closing.
     pub open_gap: f64,
-    /// How far inside the face the closed fingertip is commanded (sets the squeeze force).
+    /// How far inside the face the closed fingertips are commanded (sets the squeeze
+    /// force): 1.5× this for the lone finger, 0.75× for each of the pair, so that the
+    /// three pushes balance instead of shoving the block toward the lone finger.
     pub squeeze_depth: f64,
     /// Half the distance between the two fingers on the same face.
     pub pair_spread: f64,
@@ -64,7 +67,7 @@ impl Default for ScriptParams {
         ScriptParams {
             open_gap: 0.02,
             squeeze_depth: 0.012,
-            pair_spread: 0.017,
+            pair_spread: 0.022,
             clearance: 0.03,
             free_speed: 0.25,
             carry_speed: 0.08,
@@ -80,6 +83,10 @@ struct Grasp {
     /// Fingertip offsets from the block centre, open and closed.
     open: [[f64; 3]; FINGERS],
     closed: [[f64; 3]; FINGERS],
+    /// The horizontal axis across the pinch (the pinch runs from the pair's face to the
+    /// lone finger's); the pair sits at +v (`pair[0]`) and −v (`pair[1]`).
+    v: [f64; 3],
+    pair: [usize; 2],
 }
 
 /// The pick-and-stack script. Call [`ScriptedController::act`] once per control step.
@@ -102,6 +109,8 @@ pub struct ScriptedController {
     bias: [f64; 3],
     /// IK seeds: the last solution per finger.
     q_seed: [f64; JOINTS],
+    /// Height corrections of the fingertips that keep the held block level.
+    roll_offset: [f64; FINGERS],
     /// Height of block_1's centre when the grasp was planned (block_1 rises with a bad
     /// grasp; the carry height must not follow it).
     base_z: f64,
@@ -119,6 +128,26 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     let d = sub(a, b);
     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// Whether finger `i`'s lower link (its collision capsule) at `q` stays `margin` away from
+/// block `b`.
+fn lower_link_clear(i: usize, q: [f64; 3], b: &crate::reward::BlockState, margin: f64) -> bool {
+    let f = robot::finger_frames(i, q);
+    let [a, e] = robot::LOWER_LINK_CAPSULE;
+    let to_world = |p: [f64; 3]| {
+        let w = f.joint_origins[2] + f.link_rotations[2] * nalgebra::Vector3::new(p[0], p[1], p[2]);
+        [w.x, w.y, w.z]
+    };
+    (0..=8).all(|k| {
+        let t = k as f64 / 8.0;
+        let p = [
+            a[0] + t * (e[0] - a[0]),
+            a[1] + t * (e[1] - a[1]),
+            a[2] + t * (e[2] - a[2]),
+        ];
+        box_distance(b, to_world(p)) > robot::LOWER_LINK_RADIUS + margin
+    })
 }
 
 /// Distance from point `p` to a block (treated as yawed only, which is how blocks rest).
@@ -176,6 +205,7 @@ impl ScriptedController {
             centre: [0.0; 3],
             bias: [0.0; 3],
             q_seed: [0.0; JOINTS],
+            roll_offset: [0.0; FINGERS],
             base_z: BLOCK_SIZE / 2.0,
             started: false,
         }
@@ -242,7 +272,30 @@ impl ScriptedController {
                 self.grasp.open[i]
             };
             self.tips_goal[i] = add(centre, off);
+            self.tips_goal[i][2] += self.roll_offset[i];
         }
+    }
+
+    /// Point contacts leave the block free to roll about the pinch axis, and the pair's
+    /// fingers never lift exactly alike: measure the roll and raise one finger of the pair
+    /// while lowering the other to turn the block back level (integral action).
+    fn correct_roll(&mut self, o: &Observables) {
+        let [x, y, z, w] = o.blocks[1].orientation;
+        // The block's up axis in the world (third column of its rotation matrix).
+        let up = [
+            2.0 * (x * z + y * w),
+            2.0 * (y * z - x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ];
+        let v = self.grasp.v;
+        let roll = (-(up[0] * v[0] + up[1] * v[1] + up[2] * v[2])).atan2(up[2]);
+        let [a, b] = self.grasp.pair;
+        let s = 0.5
+            * (self.grasp.closed[a][0] - self.grasp.closed[b][0])
+                .hypot(self.grasp.closed[a][1] - self.grasp.closed[b][1]);
+        let step = 0.05 * roll * s;
+        self.roll_offset[a] = (self.roll_offset[a] - step).clamp(-0.015, 0.015);
+        self.roll_offset[b] = (self.roll_offset[b] + step).clamp(-0.015, 0.015);
     }
 
     /// Advance the phase machine; set `tips_goal`; return the fingertip speed to use.
@@ -250,7 +303,9 @@ impl ScriptedController {
         let p = self.params;
         let block = o.blocks[1].position;
         let base = o.blocks[0].position;
-        let stack_z = self.base_z + BLOCK_SIZE + 0.002;
+        // Command the block slightly into block_1 so it is pressed onto it, not hovering, when
+        // the fingers open.
+        let stack_z = self.base_z + BLOCK_SIZE - 0.005;
         let carry_z = self.base_z + BLOCK_SIZE + p.clearance;
         match self.phase {
             Phase::Rise => {
@@ -287,6 +342,7 @@ impl ScriptedController {
                 if self.reached() && self.phase_time > p.squeeze_dwell + 0.2 {
                     self.enter(Phase::Lift);
                     self.bias = [0.0; 3];
+                    self.roll_offset = [0.0; FINGERS];
                 }
                 p.carry_speed * 0.5
             }
@@ -315,10 +371,18 @@ impl ScriptedController {
             Phase::Lower => {
                 let target = [base[0], base[1], stack_z];
                 self.follow(o, target, true);
-                let err = dist(block, [base[0], base[1], self.base_z + BLOCK_SIZE]);
-                if (err < 0.004 && self.phase_time > p.place_dwell) || self.phase_time > 4.0 {
+                let err_xy = (block[0] - base[0]).hypot(block[1] - base[1]);
+                let resting = block[2] - (base[2] + BLOCK_SIZE) < 0.0007;
+                if (resting && err_xy < 0.003 && self.phase_time > p.place_dwell)
+                    || self.phase_time > 4.0
+                {
                     self.enter(Phase::Release);
-                    self.set_goal_around(self.centre, false);
+                    // Each fingertip backs straight off its face from where it is
+                    // commanded, whatever correction the centre carries.
+                    for i in 0..FINGERS {
+                        let back = sub(self.grasp.open[i], self.grasp.closed[i]);
+                        self.tips_goal[i] = add(self.tips_cmd[i], back);
+                    }
                 }
                 p.carry_speed * 0.5
             }
@@ -344,11 +408,13 @@ impl ScriptedController {
     /// Command the grasp centre so that the block goes to `target`, learning a bias from
     /// the block's measured offset (integral action on the block position).
     fn follow(&mut self, o: &Observables, target: [f64; 3], integrate: bool) {
+        self.correct_roll(o);
         let block = o.blocks[1].position;
         if integrate {
-            let desired = add(self.centre_without_bias(), [0.0; 3]);
-            let err = sub(desired, block);
-            for a in 0..3 {
+            // Horizontal only: vertically the block is either carried clear or pressed on
+            // block_1, and an integrator there would only wind up against the support.
+            let err = sub(self.centre_without_bias(), block);
+            for a in 0..2 {
                 self.bias[a] = (self.bias[a] + 0.03 * err[a]).clamp(-0.02, 0.02);
             }
         }
@@ -386,37 +452,44 @@ impl ScriptedController {
         let half = BLOCK_SIZE / 2.0;
         let carry = [base[0], base[1], base[2] + BLOCK_SIZE + p.clearance];
         let mut best: Option<(f64, Grasp)> = None;
-        for axis in 0..2 {
-            let ang = yaw + axis as f64 * std::f64::consts::FRAC_PI_2;
-            for sign in [1.0, -1.0] {
-                let u = [sign * ang.cos(), sign * ang.sin(), 0.0];
-                let v = [-u[1], u[0], 0.0];
-                for lone in 0..FINGERS {
-                    let others = [(lone + 1) % FINGERS, (lone + 2) % FINGERS];
-                    for swap in [false, true] {
-                        let (a, b) = if swap {
-                            (others[1], others[0])
-                        } else {
-                            (others[0], others[1])
-                        };
-                        let mut g = Grasp::default();
-                        let face = |depth: f64, lateral: f64, side: f64| {
-                            let r = half + TIP_RADIUS + depth;
-                            [
-                                side * u[0] * r + lateral * v[0],
-                                side * u[1] * r + lateral * v[1],
-                                0.0,
-                            ]
-                        };
-                        g.open[lone] = face(p.open_gap, 0.0, 1.0);
-                        g.closed[lone] = face(-p.squeeze_depth, 0.0, 1.0);
-                        g.open[a] = face(p.open_gap, p.pair_spread, -1.0);
-                        g.closed[a] = face(-p.squeeze_depth, p.pair_spread, -1.0);
-                        g.open[b] = face(p.open_gap, -p.pair_spread, -1.0);
-                        g.closed[b] = face(-p.squeeze_depth, -p.pair_spread, -1.0);
-                        if let Some(cost) = self.grasp_cost(&g, o, carry) {
-                            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-                                best = Some((cost, g));
+        // A wide pair holds the block against rolling best; narrower ones fit next to a
+        // close neighbour. Each step down costs as much as a radian of joint travel.
+        for (k, spread) in [p.pair_spread, 0.75 * p.pair_spread, 0.5 * p.pair_spread]
+            .into_iter()
+            .enumerate()
+        {
+            for axis in 0..2 {
+                let ang = yaw + axis as f64 * std::f64::consts::FRAC_PI_2;
+                for sign in [1.0, -1.0] {
+                    let u = [sign * ang.cos(), sign * ang.sin(), 0.0];
+                    let v = [-u[1], u[0], 0.0];
+                    for lone in 0..FINGERS {
+                        let others = [(lone + 1) % FINGERS, (lone + 2) % FINGERS];
+                        for (a, b) in [(others[0], others[1]), (others[1], others[0])] {
+                            let mut g = Grasp {
+                                v,
+                                pair: [a, b],
+                                ..Grasp::default()
+                            };
+                            let face = |depth: f64, lateral: f64, side: f64| {
+                                let r = half + TIP_RADIUS + depth;
+                                [
+                                    side * u[0] * r + lateral * v[0],
+                                    side * u[1] * r + lateral * v[1],
+                                    0.0,
+                                ]
+                            };
+                            g.open[lone] = face(p.open_gap, 0.0, 1.0);
+                            g.closed[lone] = face(-1.5 * p.squeeze_depth, 0.0, 1.0);
+                            g.open[a] = face(p.open_gap, spread, -1.0);
+                            g.closed[a] = face(-0.75 * p.squeeze_depth, spread, -1.0);
+                            g.open[b] = face(p.open_gap, -spread, -1.0);
+                            g.closed[b] = face(-0.75 * p.squeeze_depth, -spread, -1.0);
+                            if let Some(cost) = self.grasp_cost(&g, o, carry) {
+                                let cost = cost + k as f64;
+                                if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                                    best = Some((cost, g));
+                                }
                             }
                         }
                     }
@@ -434,7 +507,7 @@ impl ScriptedController {
         let safe = self.safe_height(o);
         // Fingertips must stay clear of block_1 on the way down and while closing.
         let obstacle = &o.blocks[0];
-        let margin = TIP_RADIUS + 0.004;
+        let margin = 0.004;
         for i in 0..FINGERS {
             let open = add(block, g.open[i]);
             let closed = add(block, g.closed[i]);
@@ -445,7 +518,8 @@ impl ScriptedController {
                     open,
                     [t * (closed[0] - open[0]), t * (closed[1] - open[1]), 0.0],
                 );
-                if box_distance(obstacle, down) < margin || box_distance(obstacle, closing) < margin
+                if box_distance(obstacle, down) < TIP_RADIUS + margin
+                    || box_distance(obstacle, closing) < TIP_RADIUS + margin
                 {
                     return None;
                 }
@@ -458,15 +532,21 @@ impl ScriptedController {
                 self.q_seed[3 * i + 1],
                 self.q_seed[3 * i + 2],
             ];
+            let open = add(block, g.open[i]);
             let poses = [
-                add(block, g.open[i]),
+                [open[0], open[1], safe],
+                open,
                 add(block, g.closed[i]),
                 add(lifted, g.closed[i]),
                 add(carry, g.closed[i]),
             ];
-            for target in poses {
+            for (k, target) in poses.into_iter().enumerate() {
                 let sol = robot::solve_ik(i, target, seed);
                 if sol.residual > 0.002 {
+                    return None;
+                }
+                // Near block_2 the lower link, not only the tip, must miss block_1.
+                if k <= 2 && !lower_link_clear(i, sol.q, obstacle, margin) {
                     return None;
                 }
                 cost += (0..3).map(|j| (sol.q[j] - seed[j]).abs()).sum::<f64>();

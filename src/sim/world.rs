@@ -20,6 +20,9 @@ pub struct SimConfig {
     pub physics_hz: u32,
     /// Physics steps per control step (the benchmark's baselines: 3).
     pub skip_frame: u32,
+    /// Rapier solver iterations (substeps) per physics step: contact and joint accuracy
+    /// against speed (every substep recomputes the fingers' dynamics).
+    pub solver_iterations: usize,
 }
 
 impl Default for SimConfig {
@@ -27,6 +30,7 @@ impl Default for SimConfig {
         SimConfig {
             physics_hz: 250,
             skip_frame: 3,
+            solver_iterations: tuning::SOLVER_ITERATIONS,
         }
     }
 }
@@ -51,6 +55,14 @@ impl SimConfig {
                 what: format!("skip_frame {} is outside 1..=100", self.skip_frame),
             });
         }
+        if !(1..=64).contains(&self.solver_iterations) {
+            return Err(EnvError::Setup {
+                what: format!(
+                    "solver_iterations {} is outside 1..=64",
+                    self.solver_iterations
+                ),
+            });
+        }
         Ok(())
     }
 }
@@ -60,16 +72,16 @@ mod tuning {
     /// Lateral friction of the blocks (the benchmark's value).
     pub const BLOCK_FRICTION: f32 = 1.0;
     /// Friction of the finger links; combined with the block's by taking the product, as
-    /// PyBullet does.
-    pub const FINGER_FRICTION: f32 = 1.0;
+    /// PyBullet does. The benchmark's 0.1 cannot hold a block with rapier's stiff point
+    /// contacts (docs/simulator.md, friction note).
+    pub const FINGER_FRICTION: f32 = 0.5;
     /// Friction of the floor (PyBullet's default); product with the block's.
     pub const FLOOR_FRICTION: f32 = 0.5;
-    pub const SOLVER_ITERATIONS: usize = 4;
+    /// Substeps per physics step; each recomputes the multibodies' dynamics, the bulk of
+    /// the cost. Rapier's default is 4; the tests and the scripted stacking pass at 2.
+    pub const SOLVER_ITERATIONS: usize = 2;
     /// Rapier's tolerances scale with this; the scene is a few centimetres across.
     pub const LENGTH_UNIT: f32 = 0.1;
-    /// Radius of the middle link's capsule and of the lower link's (m).
-    pub const MIDDLE_RADIUS: f32 = 0.011;
-    pub const LOWER_RADIUS: f32 = 0.007;
     /// Blocks penetrating anything deeper than this at reset are refused.
     pub const SPAWN_TOLERANCE: f32 = 0.001;
     /// Polygon sides of the arena wall (the benchmark's mesh has 38).
@@ -470,7 +482,7 @@ fn build(config: &SimConfig, layout: &Layout) -> Result<Built, EnvError> {
     w.gravity = Vector::new(0.0, 0.0, -9.81);
     let p = &mut w.integration_parameters;
     p.dt = 1.0 / config.physics_hz as f32;
-    p.num_solver_iterations = tuning::SOLVER_ITERATIONS;
+    p.num_solver_iterations = config.solver_iterations;
     p.length_unit = tuning::LENGTH_UNIT;
 
     // Floor: its top face is z = 0 of the observation frame. It reaches well past the
@@ -579,20 +591,20 @@ fn build_finger(w: &mut PhysicsWorld, i: usize) -> Result<Finger, EnvError> {
             .restitution(0.0)
     };
     // The upper link (motor housing) stays 0.3 m above the floor: no collider needed.
-    let mr = tuning::MIDDLE_RADIUS;
+    let [m0, m1] = robot::MIDDLE_LINK_CAPSULE;
     w.insert_collider(
         link_collider(ColliderBuilder::capsule_from_endpoints(
-            Vector::new(0.0, -0.019, -0.015),
-            Vector::new(0.0, -0.019, -0.145),
-            mr,
+            vec3(m0),
+            vec3(m1),
+            robot::MIDDLE_LINK_RADIUS as f32,
         )),
         Some(middle),
     );
     w.insert_collider(
         link_collider(ColliderBuilder::capsule_from_endpoints(
-            Vector::new(0.0, -0.009, -0.02),
-            Vector::new(0.0, -0.008, -0.135),
-            tuning::LOWER_RADIUS,
+            vec3(robot::LOWER_LINK_CAPSULE[0]),
+            vec3(robot::LOWER_LINK_CAPSULE[1]),
+            robot::LOWER_LINK_RADIUS as f32,
         )),
         Some(lower),
     );

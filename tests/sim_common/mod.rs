@@ -134,15 +134,12 @@ pub fn task(name: &str, placements: Vec<Placement>, episode_steps: u32) -> Task 
     }
 }
 
-/// Stack: goal_1 where block_1 starts, goal_2 one block above it.
+/// The paper's stack task (curricula/paper.kcac): block_1 on goal_1, goal_2 one block above.
 pub fn stack_task(episode_steps: u32) -> Task {
     task(
         "stack",
         vec![
-            place(
-                Entity::Goal1,
-                call(Builtin::Init, vec![ent(Entity::Block1)]),
-            ),
+            place(Entity::Block1, ent(Entity::Goal1)),
             place(
                 Entity::Goal2,
                 bin(BinaryOp::Add, ent(Entity::Goal1), vec3("0", "0", "0.065")),

@@ -1,0 +1,92 @@
+//! Stepping allocates nothing in kcacc's own code: the task environment's reward,
+//! observables and observation add no heap allocation to what the physics engine does, and
+//! the observation writer, the snapshot and the scripted controller allocate nothing at all.
+
+mod sim_common;
+
+use kcac::env::Env;
+use kcac::run::task_env::TaskEnv;
+use kcac::sim::{write_observation, Layout, ScriptedController, SimConfig, World};
+use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
+        bump();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
+        bump();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Heap allocations made on this thread by `f`.
+fn allocations(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.with(|c| c.get());
+    f();
+    ALLOCATIONS.with(|c| c.get()) - before
+}
+
+#[test]
+fn the_task_env_adds_no_allocation_to_the_physics() {
+    let plan = sim_common::stack_plan(400);
+    let mut env = TaskEnv::new(&plan, "stack").unwrap();
+    let mut obs = vec![0.0f32; 84];
+    env.reset(0, &mut obs).unwrap();
+    // The same world, stepped bare: rapier is deterministic, so it allocates the same.
+    let mut world = World::new(SimConfig::default(), env.layout()).unwrap();
+    let mut controller = ScriptedController::new(Default::default(), env.control_dt());
+    let mut action = [0.0f32; 9];
+    let (mut in_env, mut in_world) = (0, 0);
+    for _ in 0..400 {
+        controller.act(env.observables(), &mut action);
+        in_env += allocations(|| {
+            env.step(&action, &mut obs).unwrap();
+        });
+        in_world += allocations(|| world.step(&action).unwrap());
+    }
+    assert_eq!(
+        world.observables(),
+        *env.observables(),
+        "both ran the same episode"
+    );
+    assert_eq!(
+        in_env, in_world,
+        "reward, observables and observation allocated"
+    );
+}
+
+#[test]
+fn snapshot_observation_and_controller_allocate_nothing() {
+    let mut world = World::new(SimConfig::default(), &Layout::default()).unwrap();
+    let mut controller = ScriptedController::new(Default::default(), 0.012);
+    let mut obs = vec![0.0f32; 84];
+    let mut action = [0.0f32; 9];
+    let mut snapshot = world.observables();
+    for _ in 0..300 {
+        let n = allocations(|| {
+            world.observe(&mut snapshot);
+            write_observation(&snapshot, 20.0, &mut obs);
+            controller.act(&snapshot, &mut action);
+        });
+        assert_eq!(n, 0);
+        world.step(&action).unwrap();
+    }
+}
