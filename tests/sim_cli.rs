@@ -68,6 +68,29 @@ fn scripted_episode_reports_components_and_overlap() {
 }
 
 #[test]
+fn the_papers_stack_task_from_kcac_source() {
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/curricula/paper.kcac");
+    let out = kcacc()
+        .args([
+            "sim", paper, "--task", "stack", "--policy", "scripted", "--steps", "700",
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let success: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("final success "))
+        .and_then(|v| v.trim().parse().ok())
+        .expect("a final success line");
+    assert!(success > 0.9, "{stdout}");
+}
+
+#[test]
 fn random_and_zero_policies_run() {
     let dir = tempfile::tempdir().unwrap();
     let plan = plan_file(&dir);
@@ -120,6 +143,10 @@ fn bad_inputs_are_clear_errors() {
         .args(["sim", bad.to_str().unwrap(), "--task", "stack"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a malformed plan is an error found"
+    );
     assert!(!String::from_utf8_lossy(&out.stderr).is_empty());
 }

@@ -1,7 +1,8 @@
 //! `kcacc sim`: one episode of a plan task in the built-in simulator with a fixed policy.
 
+use clap::ValueEnum;
 use kcac::env::Env;
-use kcac::plan::Plan;
+use kcac::plan::{Plan, PlanLoadErrorKind, PlanSourceError};
 use kcac::reward::overlap_fraction;
 use kcac::run::task_env::TaskEnv;
 use kcac::sim::ScriptedController;
@@ -28,6 +29,9 @@ pub struct Args {
     /// The task to run.
     #[arg(long)]
     pub task: String,
+    /// For a .kcac file with several curricula: which one (tasks are the same in all).
+    #[arg(long)]
+    pub curriculum: Option<String>,
     #[arg(long, value_enum, default_value = "scripted")]
     pub policy: Policy,
     /// Control steps to run (default and maximum: the task's episode length).
@@ -41,27 +45,30 @@ pub struct Args {
     pub trace: Option<PathBuf>,
 }
 
-fn load_plan(path: &Path) -> Result<Plan, String> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("json") => kcac::plan::load_plan(path).map_err(|e| e.to_string()),
-        Some("kcac") => Err(format!(
-            "{}: compiling .kcac files is not available in this build yet; pass a plan .json",
-            path.display()
-        )),
-        _ => Err(format!(
-            "{}: expected a .json plan or a .kcac file",
-            path.display()
-        )),
+/// The plan of `path`: a plan `.json` is loaded and validated, a `.kcac` file compiled
+/// (every task of the file is in the plan, whichever curriculum is chosen).
+fn load_plan(path: &Path, curriculum: Option<&str>) -> Result<Plan, ExitCode> {
+    match kcac::plan::plan_from_path(path, curriculum) {
+        Ok(plan) => Ok(plan),
+        Err(PlanSourceError::Compile(f)) => {
+            super::diagnostics::emit(f.diagnostics(), super::diagnostics::Format::Human);
+            Err(ExitCode::from(if f.is_io() { 2 } else { 1 }))
+        }
+        Err(PlanSourceError::Load(e)) => {
+            eprintln!("error: {e}");
+            Err(ExitCode::from(if e.kind == PlanLoadErrorKind::Io {
+                2
+            } else {
+                1
+            }))
+        }
     }
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let plan = match load_plan(&args.file) {
+    let plan = match load_plan(&args.file, args.curriculum.as_deref()) {
         Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let mut env = match TaskEnv::new(&plan, &args.task) {
         Ok(env) => env,
@@ -148,9 +155,11 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
     }
     let o = env.observables();
     println!(
-        "task {}  policy {:?}  seed {}  steps {taken}  ({:.2} s simulated)",
+        "task {}  policy {}  seed {}  steps {taken}  ({:.2} s simulated)",
         env.task_name(),
-        args.policy,
+        args.policy
+            .to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_string()),
         args.seed,
         o.time
     );
