@@ -373,21 +373,59 @@ fn a_stop_request_starts_no_new_jobs() {
 }
 
 #[test]
-fn the_combined_report_covers_the_complete_jobs_only() {
+fn the_combined_report_has_one_line_per_point_with_a_complete_job() {
     let tmp = tempfile::tempdir().unwrap();
-    let spec = grasp_stack_spec(vec![60, 300, 1200], &["lr_1e4"], vec![0]);
+    let spec = grasp_stack_spec(vec![60, 300, 1200], &["lr_1e4"], vec![0, 1]);
     let dir = SweepDir::new(tmp.path().join("sw"));
     let m = dir.write(&expand(&spec, &fake_compile).unwrap()).unwrap();
-    let runner = FakeRunner::new(&[&m.jobs[1].id.0]);
+    // Point 1 (300 episodes) has both its jobs failing; the others have theirs complete.
+    let runner = FakeRunner::new(&[&m.jobs[2].id.0, &m.jobs[3].id.0]);
     let stop = AtomicBool::new(false);
     let summary = run_local(&dir, &m, &runner, 1, &stop, &|_| {});
-    let out = kcac::sweep::combined_report(&dir, &summary, &runner).unwrap();
+    let out = kcac::sweep::combined_report(&dir, &m, &summary, &runner).unwrap();
     assert_eq!(out, Some(dir.report_dir()));
     let reported = runner.reported.lock().unwrap();
     let (dirs, to) = &reported[0];
+    let root = dir.root();
     assert_eq!(
         dirs,
-        &vec![dir.job_paths(&m.jobs[0]).dir, dir.job_paths(&m.jobs[2]).dir]
+        &vec![
+            root.join("points/grasp.episodes=60,stack.params=lr_1e4"),
+            root.join("points/grasp.episodes=1200,stack.params=lr_1e4")
+        ]
     );
     assert_eq!(to, &dir.report_dir());
+}
+
+#[test]
+fn each_point_has_a_report_view_of_its_jobs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = grasp_stack_spec(vec![60, 300], &["lr_1e5"], vec![0, 1]);
+    let exp = expand(&spec, &fake_compile).unwrap();
+    let dir = SweepDir::new(tmp.path().join("sw"));
+    let m = dir.write(&exp).unwrap();
+    assert_eq!(m.points.len(), 2);
+    let p = &m.points[1];
+    assert_eq!(p.dir, "points/grasp.episodes=300,stack.params=lr_1e5");
+    assert_eq!(p.jobs, vec![m.jobs[2].id.clone(), m.jobs[3].id.clone()]);
+    let view = dir.root().join(&p.dir);
+    // The view's plan is the point's plan with all its seeds.
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(view.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["seeds"], serde_json::json!([0, 1]));
+    assert_eq!(plan["stages"][0]["max_episodes"], 300);
+    // seed_<s> leads to the job's own seed directory (dangling until the job runs).
+    let job = dir.job_paths(&m.jobs[3]);
+    std::fs::create_dir_all(job.dir.join("seed_1")).unwrap();
+    std::fs::write(job.dir.join("seed_1/episodes.csv"), "x").unwrap();
+    assert_eq!(std::fs::read_to_string(view.join("seed_1/episodes.csv")).unwrap(), "x");
+    assert!(!view.join("seed_0/episodes.csv").exists());
+    let tsv = std::fs::read_to_string(dir.root().join("points.tsv")).unwrap();
+    assert_eq!(tsv.lines().nth(2).unwrap(), format!("1\t{}\t{},{}", p.dir, m.jobs[2].id, m.jobs[3].id));
+
+    // Re-expanding with a value replaced drops that point's view and keeps the rest.
+    let spec2 = grasp_stack_spec(vec![60, 360], &["lr_1e5"], vec![0, 1]);
+    dir.write(&expand(&spec2, &fake_compile).unwrap()).unwrap();
+    assert!(!view.exists());
+    assert!(dir.root().join("points/grasp.episodes=360,stack.params=lr_1e5/plan.json").exists());
+    assert!(dir.root().join("points/grasp.episodes=60,stack.params=lr_1e5/plan.json").exists());
 }

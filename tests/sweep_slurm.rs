@@ -92,10 +92,12 @@ case "$1" in
   run)
     plan="$2"; seed="$4"; out="$6"
     [ "$3" = --seed ] && [ "$5" = --out ] && [ "$7" = --resume ] || {{ echo "bad arguments: $*" >&2; exit 64; }}
-    mkdir -p "$out"
+    mkdir -p "$out/seed_$seed"
     cp "$plan" "$out/plan.json"
     echo "$*" >>"$out/calls"
     {real} --version >"$out/version"
+    echo "episode" >"$out/seed_$seed/episodes.csv"
+    echo '{{"event":"finished","seed":'"$seed"'}}' >"$out/seed_$seed/events.jsonl"
     ;;
   report)
     shift
@@ -192,10 +194,11 @@ fn the_job_array_runs_every_job_and_then_the_report() {
         assert!(version.starts_with("kcacc "), "task {}: {version}", j.index);
     }
     let reported = std::fs::read_to_string(root.join("report/args")).expect("the collect step ran");
+    // One line per grid point, through the points/ views.
     let expected: String = manifest
-        .jobs
+        .points
         .iter()
-        .map(|j| format!("{}\n", j.dir))
+        .map(|p| format!("{}\n", p.dir))
         .chain(["--out\nreport\n".to_string()])
         .collect();
     assert_eq!(reported, expected);

@@ -275,7 +275,7 @@ fn run_here(args: &Args, exp: &kcac::sweep::Expansion, summary: &str) -> ExitCod
         eprintln!("stopped; run the same command again to continue");
         return code;
     }
-    match combined_report(&sweep_dir, &summary_run, &runner) {
+    match combined_report(&sweep_dir, &manifest, &summary_run, &runner) {
         Ok(Some(out)) => eprintln!("report: {}", out.display()),
         Ok(None) => eprintln!("no job is complete: no report"),
         Err(e) => {

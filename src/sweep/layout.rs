@@ -5,8 +5,11 @@
 //! DIR/jobs.tsv            index, id, seed, plan, run dir — one line per job (for the array script)
 //! DIR/plans/<id>.json     each job's plan (its `seeds` is the job's seed)
 //! DIR/jobs/<id>/          each job's run directory (`kcacc run … --out`)
+//! DIR/points/<values>/    per grid point, for the report: the point's plan with all its
+//!                         seeds, and seed_<s> linked to each job's results
+//! DIR/points.tsv          index, point directory, job ids — one line per grid point
 //! DIR/logs/               one log per job (local) or per array task (Slurm)
-//! DIR/report/             the combined report
+//! DIR/report/             the combined report: one line per grid point, seeds pooled
 //! ```
 //!
 //! Paths inside the manifest are relative to DIR, so a directory can be moved as a whole.
@@ -29,6 +32,8 @@ pub const PLANS_DIR: &str = "plans";
 pub const JOBS_DIR: &str = "jobs";
 pub const LOGS_DIR: &str = "logs";
 pub const REPORT_DIR: &str = "report";
+pub const POINTS_DIR: &str = "points";
+pub const POINTS_TSV: &str = "points.tsv";
 
 /// The manifest's schema version.
 pub const MANIFEST_VERSION: u32 = 1;
@@ -43,6 +48,21 @@ pub struct Manifest {
     pub axes: Vec<AxisSummary>,
     pub seeds: Vec<u64>,
     pub jobs: Vec<ManifestJob>,
+    /// One per grid point, in grid order.
+    pub points: Vec<ManifestPoint>,
+}
+
+/// A grid point's report view: a run directory in the shape `kcacc report` reads (a plan
+/// with every seed of the point), whose `seed_<s>` entries link to the jobs' results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManifestPoint {
+    pub index: usize,
+    pub settings: Vec<Setting>,
+    /// Relative to the sweep directory; named by the point's values (the report's label).
+    pub dir: String,
+    /// The point's jobs, in seed order.
+    pub jobs: Vec<JobId>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,7 +180,38 @@ impl SweepDir {
         json.push('\n');
         write_if_changed(&self.manifest_path(), json.as_bytes())?;
         write_if_changed(&self.root.join(JOBS_TSV), jobs_tsv(&manifest).as_bytes())?;
+        self.write_points(exp, &manifest)?;
+        write_if_changed(&self.root.join(POINTS_TSV), points_tsv(&manifest).as_bytes())?;
         Ok(manifest)
+    }
+
+    /// The report views, rebuilt: `points/` holds only the current grid's points.
+    fn write_points(&self, exp: &Expansion, m: &Manifest) -> Result<(), LayoutError> {
+        let points = self.root.join(POINTS_DIR);
+        fs::create_dir_all(&points).map_err(|e| io_err("create", &points, e))?;
+        let current: Vec<&str> = m.points.iter().map(|p| p.dir.as_str()).collect();
+        for entry in fs::read_dir(&points).map_err(|e| io_err("read", &points, e))?.flatten() {
+            let rel = format!("{POINTS_DIR}/{}", entry.file_name().to_string_lossy());
+            if !current.contains(&rel.as_str()) {
+                let p = entry.path();
+                fs::remove_dir_all(&p).map_err(|e| io_err("remove", &p, e))?;
+            }
+        }
+        for point in &m.points {
+            let dir = self.root.join(&point.dir);
+            fs::create_dir_all(&dir).map_err(|e| io_err("create", &dir, e))?;
+            let first = exp.jobs.iter().find(|j| j.id == point.jobs[0]).expect("a point has jobs");
+            let mut plan = first.plan.clone();
+            plan.seeds = m.jobs.iter().filter(|j| point.jobs.contains(&j.id)).map(|j| j.seed).collect();
+            write_if_changed(&dir.join("plan.json"), plan_json(&plan).as_bytes())?;
+            for job in m.jobs.iter().filter(|j| point.jobs.contains(&j.id)) {
+                let link = dir.join(format!("seed_{}", job.seed));
+                // From points/<values>/ back to jobs/<id>/seed_<s>.
+                let target = PathBuf::from("../..").join(&job.dir).join(format!("seed_{}", job.seed));
+                link_to(&link, &target)?;
+            }
+        }
+        Ok(())
     }
 
     pub fn read_manifest(&self) -> Result<Manifest, LayoutError> {
@@ -229,7 +280,29 @@ impl SweepDir {
     }
 }
 
+/// A point's directory name: its values (`grasp.episodes=60,stack.params=lr_1e5`), or the
+/// curriculum's name for a sweep without axes.
+pub fn point_dir_name(settings: &[Setting], curriculum: &str) -> String {
+    if settings.is_empty() {
+        curriculum.to_string()
+    } else {
+        settings.iter().map(Setting::to_string).collect::<Vec<_>>().join(",")
+    }
+}
+
 pub fn manifest_of(exp: &Expansion) -> Manifest {
+    let mut points: Vec<ManifestPoint> = Vec::new();
+    for job in &exp.jobs {
+        match points.last_mut() {
+            Some(p) if p.index == job.point => p.jobs.push(job.id.clone()),
+            _ => points.push(ManifestPoint {
+                index: job.point,
+                settings: job.settings.clone(),
+                dir: format!("{POINTS_DIR}/{}", point_dir_name(&job.settings, &exp.curriculum)),
+                jobs: vec![job.id.clone()],
+            }),
+        }
+    }
     Manifest {
         kcac_sweep: MANIFEST_VERSION,
         sweep: exp.sweep.clone(),
@@ -238,6 +311,7 @@ pub fn manifest_of(exp: &Expansion) -> Manifest {
         axes: exp.axes.clone(),
         seeds: exp.seeds.clone(),
         jobs: exp.jobs.iter().map(manifest_job).collect(),
+        points,
     }
 }
 
@@ -268,6 +342,32 @@ pub fn jobs_tsv(m: &Manifest) -> String {
         ));
     }
     out
+}
+
+/// `index dir jobs` (job ids comma-separated), tab-separated, with a header line; read by
+/// the collect script.
+pub fn points_tsv(m: &Manifest) -> String {
+    let mut out = String::from("index\tdir\tjobs\n");
+    for p in &m.points {
+        let jobs: Vec<&str> = p.jobs.iter().map(|j| j.0.as_str()).collect();
+        out.push_str(&format!("{}\t{}\t{}\n", p.index, p.dir, jobs.join(",")));
+    }
+    out
+}
+
+/// A relative symbolic link at `link` to `target`, replacing what is there.
+fn link_to(link: &Path, target: &Path) -> Result<(), LayoutError> {
+    if fs::read_link(link).is_ok_and(|t| t == target) {
+        return Ok(());
+    }
+    if fs::symlink_metadata(link).is_ok() {
+        fs::remove_file(link).map_err(|e| io_err("replace", link, e))?;
+    }
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(target, link).map_err(|e| io_err("link", link, e))?;
+    #[cfg(not(unix))]
+    let _ = target;
+    Ok(())
 }
 
 /// Write `bytes` to `path` through a temporary file, unless it already holds them.

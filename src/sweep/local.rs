@@ -139,14 +139,27 @@ pub fn run_local(
     }
 }
 
-/// The combined report over every complete job, into `DIR/report`. `Ok(None)`: no job is
+/// The combined report, into `DIR/report`: one line per grid point that has a complete
+/// job (its seeds pooled, through the point's view in `points/`). `Ok(None)`: no job is
 /// complete, so there is nothing to report.
 pub fn combined_report(
     dir: &SweepDir,
+    manifest: &Manifest,
     summary: &LocalSummary,
     runner: &dyn JobRunner,
 ) -> Result<Option<PathBuf>, String> {
-    let dirs = summary.complete_dirs();
+    let complete: Vec<&super::id::JobId> = summary
+        .outcomes
+        .iter()
+        .filter(|(_, o)| matches!(o, JobOutcome::Skipped | JobOutcome::Completed))
+        .map(|(j, _)| &j.id)
+        .collect();
+    let dirs: Vec<PathBuf> = manifest
+        .points
+        .iter()
+        .filter(|p| p.jobs.iter().any(|j| complete.contains(&j)))
+        .map(|p| dir.root().join(&p.dir))
+        .collect();
     if dirs.is_empty() {
         return Ok(None);
     }

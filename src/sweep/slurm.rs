@@ -7,7 +7,7 @@
 //! resubmitted task continues from its last checkpoint and a finished one returns at once.
 
 use super::layout::{
-    write_if_changed, LayoutError, Manifest, SweepDir, JOBS_TSV, LOGS_DIR, REPORT_DIR,
+    write_if_changed, LayoutError, Manifest, SweepDir, JOBS_TSV, LOGS_DIR, POINTS_TSV, REPORT_DIR,
 };
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -303,20 +303,23 @@ pub fn collect_script(cx: &ScriptContext<'_>) -> String {
     s.push_str(&format!("SWEEP_DIR={}\n", sh_quote(dir)));
     s.push_str(&format!("KCACC=\"${{KCACC:-{}}}\"\n", cx.kcacc));
     s.push_str("cd \"$SWEEP_DIR\"\n");
-    s.push_str("dirs=()\nmissing=()\n");
+    s.push_str("# Jobs that have not finished are listed; every grid point with results is reported\n");
+    s.push_str("# (one line per point, its seeds pooled; points/ links each point to its jobs).\n");
+    s.push_str("unfinished=()\n");
     s.push_str("while IFS=$'\\t' read -r index id seed plan dir; do\n");
     s.push_str("    [ \"$index\" = index ] && continue\n");
-    s.push_str("    if [ -f \"$dir/plan.json\" ]; then dirs+=(\"$dir\"); else missing+=(\"#$index($id)\"); fi\n");
+    s.push_str("    grep -q '\"event\":\"finished\"' \"$dir/seed_$seed/events.jsonl\" 2>/dev/null || unfinished+=(\"#$index($id)\")\n");
     s.push_str(&format!("done <{JOBS_TSV}\n"));
-    s.push_str("if [ ${#missing[@]} -gt 0 ]; then\n");
-    s.push_str(
-        "    echo \"kcac sweep: ${#missing[@]} job(s) have no results: ${missing[*]}\" >&2\nfi\n",
-    );
-    s.push_str("if [ ${#dirs[@]} -eq 0 ]; then\n");
+    s.push_str("if [ ${#unfinished[@]} -gt 0 ]; then\n");
+    s.push_str("    echo \"kcac sweep: ${#unfinished[@]} job(s) have not finished: ${unfinished[*]}\" >&2\nfi\n");
+    s.push_str("points=()\n");
+    s.push_str("while IFS=$'\\t' read -r index dir jobs; do\n");
+    s.push_str("    [ \"$index\" = index ] && continue\n");
+    s.push_str("    if compgen -G \"$dir/seed_*/episodes.csv\" >/dev/null; then points+=(\"$dir\"); fi\n");
+    s.push_str(&format!("done <{POINTS_TSV}\n"));
+    s.push_str("if [ ${#points[@]} -eq 0 ]; then\n");
     s.push_str("    echo \"kcac sweep: no job has results yet\" >&2\n    exit 1\nfi\n");
-    s.push_str(&format!(
-        "exec \"$KCACC\" report \"${{dirs[@]}}\" --out {REPORT_DIR}\n"
-    ));
+    s.push_str(&format!("exec \"$KCACC\" report \"${{points[@]}}\" --out {REPORT_DIR}\n"));
     s
 }
 
