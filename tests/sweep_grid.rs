@@ -410,22 +410,35 @@ fn each_point_has_a_report_view_of_its_jobs() {
     assert_eq!(p.jobs, vec![m.jobs[2].id.clone(), m.jobs[3].id.clone()]);
     let view = dir.root().join(&p.dir);
     // The view's plan is the point's plan with all its seeds.
-    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(view.join("plan.json")).unwrap()).unwrap();
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(view.join("plan.json")).unwrap()).unwrap();
     assert_eq!(plan["seeds"], serde_json::json!([0, 1]));
     assert_eq!(plan["stages"][0]["max_episodes"], 300);
     // seed_<s> leads to the job's own seed directory (dangling until the job runs).
     let job = dir.job_paths(&m.jobs[3]);
     std::fs::create_dir_all(job.dir.join("seed_1")).unwrap();
     std::fs::write(job.dir.join("seed_1/episodes.csv"), "x").unwrap();
-    assert_eq!(std::fs::read_to_string(view.join("seed_1/episodes.csv")).unwrap(), "x");
+    assert_eq!(
+        std::fs::read_to_string(view.join("seed_1/episodes.csv")).unwrap(),
+        "x"
+    );
     assert!(!view.join("seed_0/episodes.csv").exists());
     let tsv = std::fs::read_to_string(dir.root().join("points.tsv")).unwrap();
-    assert_eq!(tsv.lines().nth(2).unwrap(), format!("1\t{}\t{},{}", p.dir, m.jobs[2].id, m.jobs[3].id));
+    assert_eq!(
+        tsv.lines().nth(2).unwrap(),
+        format!("1\t{}\t{},{}", p.dir, m.jobs[2].id, m.jobs[3].id)
+    );
 
     // Re-expanding with a value replaced drops that point's view and keeps the rest.
     let spec2 = grasp_stack_spec(vec![60, 360], &["lr_1e5"], vec![0, 1]);
     dir.write(&expand(&spec2, &fake_compile).unwrap()).unwrap();
     assert!(!view.exists());
-    assert!(dir.root().join("points/grasp.episodes=360,stack.params=lr_1e5/plan.json").exists());
-    assert!(dir.root().join("points/grasp.episodes=60,stack.params=lr_1e5/plan.json").exists());
+    assert!(dir
+        .root()
+        .join("points/grasp.episodes=360,stack.params=lr_1e5/plan.json")
+        .exists());
+    assert!(dir
+        .root()
+        .join("points/grasp.episodes=60,stack.params=lr_1e5/plan.json")
+        .exists());
 }

@@ -181,7 +181,10 @@ impl SweepDir {
         write_if_changed(&self.manifest_path(), json.as_bytes())?;
         write_if_changed(&self.root.join(JOBS_TSV), jobs_tsv(&manifest).as_bytes())?;
         self.write_points(exp, &manifest)?;
-        write_if_changed(&self.root.join(POINTS_TSV), points_tsv(&manifest).as_bytes())?;
+        write_if_changed(
+            &self.root.join(POINTS_TSV),
+            points_tsv(&manifest).as_bytes(),
+        )?;
         Ok(manifest)
     }
 
@@ -190,7 +193,10 @@ impl SweepDir {
         let points = self.root.join(POINTS_DIR);
         fs::create_dir_all(&points).map_err(|e| io_err("create", &points, e))?;
         let current: Vec<&str> = m.points.iter().map(|p| p.dir.as_str()).collect();
-        for entry in fs::read_dir(&points).map_err(|e| io_err("read", &points, e))?.flatten() {
+        for entry in fs::read_dir(&points)
+            .map_err(|e| io_err("read", &points, e))?
+            .flatten()
+        {
             let rel = format!("{POINTS_DIR}/{}", entry.file_name().to_string_lossy());
             if !current.contains(&rel.as_str()) {
                 let p = entry.path();
@@ -200,14 +206,25 @@ impl SweepDir {
         for point in &m.points {
             let dir = self.root.join(&point.dir);
             fs::create_dir_all(&dir).map_err(|e| io_err("create", &dir, e))?;
-            let first = exp.jobs.iter().find(|j| j.id == point.jobs[0]).expect("a point has jobs");
+            let first = exp
+                .jobs
+                .iter()
+                .find(|j| j.id == point.jobs[0])
+                .expect("a point has jobs");
             let mut plan = first.plan.clone();
-            plan.seeds = m.jobs.iter().filter(|j| point.jobs.contains(&j.id)).map(|j| j.seed).collect();
+            plan.seeds = m
+                .jobs
+                .iter()
+                .filter(|j| point.jobs.contains(&j.id))
+                .map(|j| j.seed)
+                .collect();
             write_if_changed(&dir.join("plan.json"), plan_json(&plan).as_bytes())?;
             for job in m.jobs.iter().filter(|j| point.jobs.contains(&j.id)) {
                 let link = dir.join(format!("seed_{}", job.seed));
                 // From points/<values>/ back to jobs/<id>/seed_<s>.
-                let target = PathBuf::from("../..").join(&job.dir).join(format!("seed_{}", job.seed));
+                let target = PathBuf::from("../..")
+                    .join(&job.dir)
+                    .join(format!("seed_{}", job.seed));
                 link_to(&link, &target)?;
             }
         }
@@ -286,7 +303,11 @@ pub fn point_dir_name(settings: &[Setting], curriculum: &str) -> String {
     if settings.is_empty() {
         curriculum.to_string()
     } else {
-        settings.iter().map(Setting::to_string).collect::<Vec<_>>().join(",")
+        settings
+            .iter()
+            .map(Setting::to_string)
+            .collect::<Vec<_>>()
+            .join(",")
     }
 }
 
@@ -298,7 +319,10 @@ pub fn manifest_of(exp: &Expansion) -> Manifest {
             _ => points.push(ManifestPoint {
                 index: job.point,
                 settings: job.settings.clone(),
-                dir: format!("{POINTS_DIR}/{}", point_dir_name(&job.settings, &exp.curriculum)),
+                dir: format!(
+                    "{POINTS_DIR}/{}",
+                    point_dir_name(&job.settings, &exp.curriculum)
+                ),
                 jobs: vec![job.id.clone()],
             }),
         }

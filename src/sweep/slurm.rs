@@ -303,7 +303,9 @@ pub fn collect_script(cx: &ScriptContext<'_>) -> String {
     s.push_str(&format!("SWEEP_DIR={}\n", sh_quote(dir)));
     s.push_str(&format!("KCACC=\"${{KCACC:-{}}}\"\n", cx.kcacc));
     s.push_str("cd \"$SWEEP_DIR\"\n");
-    s.push_str("# Jobs that have not finished are listed; every grid point with results is reported\n");
+    s.push_str(
+        "# Jobs that have not finished are listed; every grid point with results is reported\n",
+    );
     s.push_str("# (one line per point, its seeds pooled; points/ links each point to its jobs).\n");
     s.push_str("unfinished=()\n");
     s.push_str("while IFS=$'\\t' read -r index id seed plan dir; do\n");
@@ -315,11 +317,15 @@ pub fn collect_script(cx: &ScriptContext<'_>) -> String {
     s.push_str("points=()\n");
     s.push_str("while IFS=$'\\t' read -r index dir jobs; do\n");
     s.push_str("    [ \"$index\" = index ] && continue\n");
-    s.push_str("    if compgen -G \"$dir/seed_*/episodes.csv\" >/dev/null; then points+=(\"$dir\"); fi\n");
+    s.push_str(
+        "    if compgen -G \"$dir/seed_*/episodes.csv\" >/dev/null; then points+=(\"$dir\"); fi\n",
+    );
     s.push_str(&format!("done <{POINTS_TSV}\n"));
     s.push_str("if [ ${#points[@]} -eq 0 ]; then\n");
     s.push_str("    echo \"kcac sweep: no job has results yet\" >&2\n    exit 1\nfi\n");
-    s.push_str(&format!("exec \"$KCACC\" report \"${{points[@]}}\" --out {REPORT_DIR}\n"));
+    s.push_str(&format!(
+        "exec \"$KCACC\" report \"${{points[@]}}\" --out {REPORT_DIR}\n"
+    ));
     s
 }
 
