@@ -153,16 +153,25 @@ start() {
     echo "export SLURM_CONF=$CONF"
 }
 
+stop_pid() { # name pid: SIGTERM, then wait (up to 15 s) so that a restart finds the ports free
+    kill "$2" 2>/dev/null || return 0
+    for _ in $(seq 150); do
+        kill -0 "$2" 2>/dev/null || { say "stopped $1"; return 0; }
+        sleep 0.1
+    done
+    say "$1 (pid $2) did not stop in 15 s"
+}
+
 stop() {
     for d in slurmd slurmctld; do
         if alive "$STATE/$d.pid"; then
-            kill "$(cat "$STATE/$d.pid")" && say "stopped $d"
+            stop_pid "$d" "$(cat "$STATE/$d.pid")"
         fi
     done
     if [ -f "$STATE/munged.ours" ]; then
         local pid
         pid="$(cat /run/munge/munged.pid 2>/dev/null || true)"
-        if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then kill "$pid" && say "stopped munged"; fi
+        if [ -n "$pid" ]; then stop_pid munged "$pid"; fi
         rm -f "$STATE/munged.ours"
     fi
 }
