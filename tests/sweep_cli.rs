@@ -14,7 +14,11 @@ fn root() -> &'static Path {
 }
 
 fn kcacc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kcacc")).args(args).current_dir(root()).output().expect("kcacc runs")
+    Command::new(env!("CARGO_BIN_EXE_kcacc"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("kcacc runs")
 }
 
 fn stdout(o: &Output) -> String {
@@ -33,7 +37,11 @@ fn golden(name: &str, actual: &str) {
     }
     let expected = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("{}: {e} (bless with KCAC_BLESS=1)", path.display()));
-    assert!(expected == actual, "{} differs (bless with KCAC_BLESS=1):\n{actual}", path.display());
+    assert!(
+        expected == actual,
+        "{} differs (bless with KCAC_BLESS=1):\n{actual}",
+        path.display()
+    );
 }
 
 /// job label (axis values and seed) → id, from a `--list` output.
@@ -56,11 +64,24 @@ fn the_paper_grids_are_pinned() {
         assert!(o.status.success(), "{sweep}: {}", stderr(&o));
         golden(&format!("{sweep}.list"), &stdout(&o));
         let again = kcacc(&["sweep", "curricula/sweeps.kcac", sweep, "--list"]);
-        assert_eq!(stdout(&again), stdout(&o), "{sweep}: the same ids every time");
+        assert_eq!(
+            stdout(&again),
+            stdout(&o),
+            "{sweep}: the same ids every time"
+        );
     }
-    let o = kcacc(&["sweep", "curricula/sweeps.kcac", "grasp_stack_grid", "--list"]);
+    let o = kcacc(&[
+        "sweep",
+        "curricula/sweeps.kcac",
+        "grasp_stack_grid",
+        "--list",
+    ]);
     assert_eq!(stdout(&o).lines().count(), 45);
-    assert!(stderr(&o).contains("45 jobs (9 grid points × 5 seeds)"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("45 jobs (9 grid points × 5 seeds)"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// A sweep file beside nothing: imports the paper by absolute path.
@@ -118,12 +139,27 @@ fn a_value_that_breaks_the_curriculum_names_its_jobs_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let f = sweep_file(tmp.path(), "60, 0", "");
     let out = tmp.path().join("out");
-    let o = kcacc(&["sweep", f.to_str().unwrap(), "grid", "--slurm", out.to_str().unwrap()]);
+    let o = kcacc(&[
+        "sweep",
+        f.to_str().unwrap(),
+        "grid",
+        "--slurm",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("2 of 4 grid points make an invalid curriculum; nothing was run"), "{err}");
-    assert!(err.contains("jobs #4–#5 (grasp.episodes=0 stack.params=lr_1e5)"), "{err}");
-    assert!(err.contains("jobs #6–#7 (grasp.episodes=0 stack.params=lr_1e4)"), "{err}");
+    assert!(
+        err.contains("2 of 4 grid points make an invalid curriculum; nothing was run"),
+        "{err}"
+    );
+    assert!(
+        err.contains("jobs #4–#5 (grasp.episodes=0 stack.params=lr_1e5)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("jobs #6–#7 (grasp.episodes=0 stack.params=lr_1e4)"),
+        "{err}"
+    );
     assert!(!out.exists(), "nothing is written");
 }
 
@@ -154,12 +190,15 @@ fn the_slurm_files_are_pinned() {
     assert!(stdout(&o).contains("submit.sh"), "{}", stdout(&o));
     let abs = std::path::absolute(&dir).unwrap();
     for file in ["array.sbatch", "collect.sh", "submit.sh"] {
-        let text = std::fs::read_to_string(dir.join(file)).unwrap().replace(abs.to_str().unwrap(), "<DIR>");
+        let text = std::fs::read_to_string(dir.join(file))
+            .unwrap()
+            .replace(abs.to_str().unwrap(), "<DIR>");
         golden(&format!("quick_grid.{file}"), &text);
     }
     let tsv = std::fs::read_to_string(dir.join("jobs.tsv")).unwrap();
     assert_eq!(tsv.lines().count(), 5, "{tsv}");
-    let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(manifest["sweep"], "quick_grid");
     assert_eq!(manifest["jobs"].as_array().unwrap().len(), 4);
     assert_eq!(manifest["points"].as_array().unwrap().len(), 2);
@@ -168,23 +207,60 @@ fn the_slurm_files_are_pinned() {
 #[test]
 fn bad_input_gets_a_clear_error() {
     // Not a sweep of the file.
-    let o = kcacc(&["sweep", "curricula/sweeps.kcac", "grasp_stak_grid", "--list"]);
+    let o = kcacc(&[
+        "sweep",
+        "curricula/sweeps.kcac",
+        "grasp_stak_grid",
+        "--list",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("did you mean `grasp_stack_grid`?"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("did you mean `grasp_stack_grid`?"),
+        "{}",
+        stderr(&o)
+    );
     // A file with errors: the diagnostics, exit 1.
-    let o = kcacc(&["sweep", "tests/golden/sweeps/errors/unknown_stage.kcac", "lengths", "--list"]);
+    let o = kcacc(&[
+        "sweep",
+        "tests/golden/sweeps/errors/unknown_stage.kcac",
+        "lengths",
+        "--list",
+    ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("kcac::sweep::unknown_stage"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("kcac::sweep::unknown_stage"),
+        "{}",
+        stderr(&o)
+    );
     // Slurm options Slurm would not take: refused before anything is written.
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    let o = kcacc(&["sweep", "curricula/sweeps.kcac", "quick_grid", "--slurm", dir.to_str().unwrap(), "--time", "2h"]);
+    let o = kcacc(&[
+        "sweep",
+        "curricula/sweeps.kcac",
+        "quick_grid",
+        "--slurm",
+        dir.to_str().unwrap(),
+        "--time",
+        "2h",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--time `2h`: expected"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--time `2h`: expected"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!dir.exists());
     // A mode is required, and options belong to theirs.
     let o = kcacc(&["sweep", "curricula/sweeps.kcac", "quick_grid"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = kcacc(&["sweep", "curricula/sweeps.kcac", "quick_grid", "--list", "--jobs", "2"]);
+    let o = kcacc(&[
+        "sweep",
+        "curricula/sweeps.kcac",
+        "quick_grid",
+        "--list",
+        "--jobs",
+        "2",
+    ]);
     assert_eq!(o.status.code(), Some(2));
 }

@@ -37,11 +37,11 @@ pub struct Args {
     /// Write the jobs' plans, a manifest and an sbatch job-array script into DIR.
     #[arg(long, value_name = "DIR")]
     pub slurm: Option<PathBuf>,
-    /// With --local: jobs run at once (each is one process).
-    #[arg(long, value_name = "J", default_value_t = 1, requires = "local")]
-    pub jobs: usize,
+    /// With --local: jobs run at once, each one process [default: 1].
+    #[arg(long, value_name = "J", value_parser = clap::value_parser!(u32).range(1..))]
+    pub jobs: Option<u32>,
     /// With --local: the sweep directory [default: runs/NAME].
-    #[arg(long, value_name = "DIR", requires = "local")]
+    #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// With --slurm: the partition to submit to.
     #[arg(long, value_name = "P", requires = "slurm")]
@@ -71,12 +71,25 @@ fn fail(code: u8, message: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(code)
 }
 
-/// The checked compilation the jobs are built from.
-fn compilation(_program: &kcac::check::Program) -> Result<Compilation, String> {
-    Err("kcacc sweep: building plans from a checked file is not in this version yet (plan lowering)".into())
+/// The checked compilation the jobs are built from; the root file is named as given, as
+/// `kcacc plan` names it.
+fn compilation(program: &kcac::check::Program, file: &std::path::Path) -> Compilation {
+    kcac::plan::lower::lower(program, &file.to_string_lossy().replace('\\', "/"))
 }
 
 pub fn run(args: Args) -> ExitCode {
+    // (clap's `requires` counts a flag's implicit `false` as present, so say it here.)
+    if !args.local && (args.jobs.is_some() || args.out.is_some()) {
+        let which = if args.jobs.is_some() {
+            "--jobs"
+        } else {
+            "--out"
+        };
+        return fail(
+            2,
+            format!("{which} goes with --local (the Slurm directory is the DIR of --slurm)"),
+        );
+    }
     let (program, spec) = match load_sweep(&args.file, &args.name) {
         Ok(x) => x,
         Err(LoadError::Diagnostics(ds)) => {
@@ -91,10 +104,7 @@ pub fn run(args: Args) -> ExitCode {
         }
         Err(e @ LoadError::NoSweep { .. }) => return fail(2, e),
     };
-    let compilation = match compilation(&program) {
-        Ok(c) => c,
-        Err(e) => return fail(1, e),
-    };
+    let compilation = compilation(&program, &args.file);
     let exp = match expand(
         &spec,
         &FromCompilation {
@@ -211,40 +221,30 @@ fn run_here(args: &Args, exp: &kcac::sweep::Expansion, summary: &str) -> ExitCod
     let total = manifest.jobs.len();
     let done = AtomicUsize::new(0);
     let started = Instant::now();
-    eprintln!(
-        "{summary}, {} at a time, in {}",
-        args.jobs.max(1),
-        dir.display()
-    );
-    let summary_run = run_local(
-        &sweep_dir,
-        &manifest,
-        &runner,
-        args.jobs,
-        &stop,
-        &|e| match e {
-            Event::Started { job, resuming } => {
-                eprintln!(
-                    "  start  #{} {} seed={} {}{}",
-                    job.index,
-                    job.id,
-                    job.seed,
-                    settings_text(&job.settings),
-                    if resuming { " (resuming)" } else { "" }
-                );
-            }
-            Event::Finished { job, outcome } => {
-                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                let what = match outcome {
-                    JobOutcome::Skipped => "complete already".to_string(),
-                    JobOutcome::Completed => "done".to_string(),
-                    JobOutcome::Stopped => "stopped".to_string(),
-                    JobOutcome::Failed(_) => format!("FAILED (log {})", job.log.display()),
-                };
-                eprintln!("  [{n}/{total}] #{} {}: {what}", job.index, job.id);
-            }
-        },
-    );
+    let jobs = args.jobs.unwrap_or(1) as usize;
+    eprintln!("{summary}, {jobs} at a time, in {}", dir.display());
+    let summary_run = run_local(&sweep_dir, &manifest, &runner, jobs, &stop, &|e| match e {
+        Event::Started { job, resuming } => {
+            eprintln!(
+                "  start  #{} {} seed={} {}{}",
+                job.index,
+                job.id,
+                job.seed,
+                settings_text(&job.settings),
+                if resuming { " (resuming)" } else { "" }
+            );
+        }
+        Event::Finished { job, outcome } => {
+            let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+            let what = match outcome {
+                JobOutcome::Skipped => "complete already".to_string(),
+                JobOutcome::Completed => "done".to_string(),
+                JobOutcome::Stopped => "stopped".to_string(),
+                JobOutcome::Failed(_) => format!("FAILED (log {})", job.log.display()),
+            };
+            eprintln!("  [{n}/{total}] #{} {}: {what}", job.index, job.id);
+        }
+    });
     let failed = summary_run.failed();
     let (skipped, completed, stopped) = (
         summary_run.count(|o| *o == JobOutcome::Skipped),

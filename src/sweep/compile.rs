@@ -117,9 +117,26 @@ impl PlanCompiler for FromCompilation<'_> {
         if !issues.is_empty() {
             return Err(issues
                 .into_iter()
-                .map(|i| format!("in the plan at {}: {}", i.path, i.message))
+                .map(|i| {
+                    let path = i.path.to_string();
+                    match stage_of_path(&path).and_then(|k| plan.stages.get(k).map(|st| (k, st))) {
+                        Some((k, st)) => format!(
+                            "stage {} (`{}`): {} (plan: {path})",
+                            k + 1,
+                            st.task,
+                            i.message
+                        ),
+                        None => format!("{} (plan: {path})", i.message),
+                    }
+                })
                 .collect());
         }
         Ok(plan)
     }
+}
+
+/// `stages[2].max_episodes` → 2.
+fn stage_of_path(path: &str) -> Option<usize> {
+    let rest = path.strip_prefix("stages[")?;
+    rest[..rest.find(']')?].parse().ok()
 }
