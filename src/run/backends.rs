@@ -1,8 +1,10 @@
 //! The real learner and world behind the executor's traits: SAC ([`crate::rl::Sac`]) as an
 //! [`Agent`], and the TriFinger task environment as a [`super::TrainingEnv`].
 
-use super::agent::{ActMode, Agent, AgentError, TrainingStats};
-use crate::plan::Transfer;
+use super::agent::{ActMode, Agent, AgentError, TrainingEnv, TrainingStats};
+use super::task_env::TaskEnv;
+use crate::env::EnvError;
+use crate::plan::{Plan, Task, Transfer};
 use crate::rl::{self, Sac, SacConfig};
 use candle_core::Device;
 use std::path::Path;
@@ -151,4 +153,23 @@ pub fn weights_digest_of(safetensors_bytes: &[u8]) -> Result<String, AgentError>
         .take(12)
         .map(|b| format!("{b:02x}"))
         .collect())
+}
+
+impl TrainingEnv for TaskEnv {
+    fn component_names(&self) -> Vec<String> {
+        TaskEnv::component_names(self).to_vec()
+    }
+
+    fn contributions(&self) -> &[f64] {
+        TaskEnv::contributions(self)
+    }
+
+    fn success(&self) -> f64 {
+        TaskEnv::success(self)
+    }
+}
+
+/// The TriFinger environment of a plan task (the executor's environment factory).
+pub fn task_env(plan: &Plan, task: &Task) -> Result<Box<dyn TrainingEnv>, EnvError> {
+    Ok(Box::new(TaskEnv::new(plan, &task.name)?))
 }
