@@ -17,9 +17,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Entity {
+    // Named as the language names them (snake_case alone would give `block1`).
+    #[serde(rename = "block_1")]
     Block1,
+    #[serde(rename = "block_2")]
     Block2,
+    #[serde(rename = "goal_1")]
     Goal1,
+    #[serde(rename = "goal_2")]
     Goal2,
     /// The three fingertip positions, a 3×3 matrix (one row per tip).
     Tips,

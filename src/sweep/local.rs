@@ -160,10 +160,43 @@ pub fn combined_report(
         .filter(|p| p.jobs.iter().any(|j| complete.contains(&j)))
         .map(|p| dir.root().join(&p.dir))
         .collect();
-    if dirs.is_empty() {
+    let failed = summary.failed();
+    if dirs.is_empty() && failed.is_empty() {
         return Ok(None);
     }
     let out = dir.report_dir();
-    runner.report(&dirs, &out)?;
+    if !dirs.is_empty() {
+        runner.report(&dirs, &out)?;
+    }
+    if !failed.is_empty() {
+        append_failures(&out.join("summary.md"), &failed)?;
+    }
     Ok(Some(out))
+}
+
+/// The jobs that failed, as a section of the report's `summary.md` (written after the
+/// report of the complete jobs, so the report says what it leaves out).
+fn append_failures(summary: &Path, failed: &[(&JobPaths, &str)]) -> Result<(), String> {
+    use std::io::Write;
+    let mut text = format!("\n## Jobs that failed ({})\n\n", failed.len());
+    for (job, error) in failed {
+        text.push_str(&format!(
+            "- job #{} `{}` ({} seed={}): {}\n",
+            job.index,
+            job.id,
+            super::spec::settings_text(&job.settings),
+            job.seed,
+            error.trim().replace('\n', "\n  ")
+        ));
+    }
+    if let Some(parent) = summary.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+    }
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(summary)
+        .and_then(|mut f| f.write_all(text.as_bytes()))
+        .map_err(|e| format!("cannot write {}: {e}", summary.display()))
 }
