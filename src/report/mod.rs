@@ -201,8 +201,33 @@ pub fn eval_curve(run: &RunData, label: &str, band: Band) -> Curve {
     )
 }
 
-/// Success over the whole curriculum (each stage's own task), with stage boundaries.
-pub fn stages_figure(run: &RunData, label: &str, smooth_w: u32, band: Band) -> Figure {
+/// What a whole-curriculum figure plots per episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// The stage task's success metric (0..=1).
+    Success,
+    /// The episode return (the stage task's reward summed over the episode): the figure in
+    /// which early learning shows before any success does.
+    Return,
+}
+
+impl Metric {
+    fn of(self, e: &EpisodeRec) -> f64 {
+        match self {
+            Metric::Success => e.success,
+            Metric::Return => e.episode_return,
+        }
+    }
+}
+
+/// A metric over the whole curriculum (each stage's own task), with stage boundaries.
+pub fn stages_figure(
+    run: &RunData,
+    label: &str,
+    smooth_w: u32,
+    band: Band,
+    metric: Metric,
+) -> Figure {
     let series: Vec<Vec<f64>> = run
         .seeds
         .iter()
@@ -213,7 +238,7 @@ pub fn stages_figure(run: &RunData, label: &str, smooth_w: u32, band: Band) -> F
                     .episodes
                     .iter()
                     .filter(|e| e.stage == k)
-                    .map(|e| e.success)
+                    .map(|e| metric.of(e))
                     .collect();
                 out.extend(smooth(&vals, smooth_w as usize));
             }
@@ -248,13 +273,17 @@ pub fn stages_figure(run: &RunData, label: &str, smooth_w: u32, band: Band) -> F
             MeanStd::of(&starts).map(|m| (m.mean, format!(" {}", st.task)))
         })
         .collect();
+    let what = match metric {
+        Metric::Success => "success",
+        Metric::Return => "return",
+    };
     Figure {
-        title: format!("{label}: every stage"),
+        title: format!("{label}: every stage, {what}"),
         x_label: "episode (all stages)".into(),
-        y_label: format!("success of the stage's task (moving mean over {smooth_w})"),
+        y_label: format!("{what} of the stage's task (moving mean over {smooth_w})"),
         curves: vec![curve],
         markers,
-        unit_y: true,
+        unit_y: metric == Metric::Success,
     }
 }
 
@@ -353,10 +382,14 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         plot_names.push("eval_success.png".to_string());
     }
     for (r, l) in runs.iter().zip(&labels) {
+        let mut figures = vec![("returns", Metric::Return)];
         if r.stages.len() > 1 {
-            let stem = format!("stages_{}", file_stem(l));
+            figures.push(("stages", Metric::Success));
+        }
+        for (prefix, metric) in figures {
+            let stem = format!("{prefix}_{}", file_stem(l));
             files.extend(plot::save(
-                &stages_figure(r, l, smooth_w, opts.band),
+                &stages_figure(r, l, smooth_w, opts.band, metric),
                 &opts.out,
                 &stem,
             )?);
