@@ -103,6 +103,18 @@ impl<'a> Checker<'a> {
         };
         for &(file, ast) in asts {
             for item in &ast.items {
+                // A named declaration goes into its list unless the name is taken.
+                macro_rules! declare {
+                    ($list:ident, $kind:expr, $node:expr) => {
+                        if c.declare($kind, &$node.name, file, c.$list.len()) {
+                            c.$list.push(Decl {
+                                file,
+                                item,
+                                node: $node,
+                            });
+                        }
+                    };
+                }
                 match &item.kind {
                     ast::ItemKind::Import(_) => {}
                     ast::ItemKind::Scene(s) => c.scenes.push(Decl {
@@ -110,60 +122,12 @@ impl<'a> Checker<'a> {
                         item,
                         node: s,
                     }),
-                    ast::ItemKind::Component(x) => {
-                        if c.declare(Kind::Component, &x.name, file, c.components.len()) {
-                            c.components.push(Decl {
-                                file,
-                                item,
-                                node: x,
-                            });
-                        }
-                    }
-                    ast::ItemKind::Task(x) => {
-                        if c.declare(Kind::Task, &x.name, file, c.tasks.len()) {
-                            c.tasks.push(Decl {
-                                file,
-                                item,
-                                node: x,
-                            });
-                        }
-                    }
-                    ast::ItemKind::Params(x) => {
-                        if c.declare(Kind::Params, &x.name, file, c.params.len()) {
-                            c.params.push(Decl {
-                                file,
-                                item,
-                                node: x,
-                            });
-                        }
-                    }
-                    ast::ItemKind::Rules(x) => {
-                        if c.declare(Kind::Rules, &x.name, file, c.rules.len()) {
-                            c.rules.push(Decl {
-                                file,
-                                item,
-                                node: x,
-                            });
-                        }
-                    }
-                    ast::ItemKind::Curriculum(x) => {
-                        if c.declare(Kind::Curriculum, &x.name, file, c.curricula.len()) {
-                            c.curricula.push(Decl {
-                                file,
-                                item,
-                                node: x,
-                            });
-                        }
-                    }
-                    ast::ItemKind::Generate(x) => {
-                        if c.declare(Kind::Generate, &x.name, file, c.generates.len()) {
-                            c.generates.push(Decl {
-                                file,
-                                item,
-                                node: x,
-                            });
-                        }
-                    }
+                    ast::ItemKind::Component(x) => declare!(components, Kind::Component, x),
+                    ast::ItemKind::Task(x) => declare!(tasks, Kind::Task, x),
+                    ast::ItemKind::Params(x) => declare!(params, Kind::Params, x),
+                    ast::ItemKind::Rules(x) => declare!(rules, Kind::Rules, x),
+                    ast::ItemKind::Curriculum(x) => declare!(curricula, Kind::Curriculum, x),
+                    ast::ItemKind::Generate(x) => declare!(generates, Kind::Generate, x),
                     ast::ItemKind::Sweep(x) => c.sweeps.push(Decl {
                         file,
                         item,

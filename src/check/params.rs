@@ -70,6 +70,19 @@ impl Checker<'_> {
         }
     }
 
+    /// A count that fits the learner's `u32` fields: a whole number from `lo` up.
+    fn count_from(&mut self, file: usize, key: &str, v: &ParamValue, lo: u32) -> Option<u32> {
+        self.whole_in(
+            file,
+            key,
+            v,
+            lo as f64,
+            u32::MAX as f64,
+            &format!("must be a whole number ≥ {lo}"),
+        )
+        .map(|x| x as u32)
+    }
+
     fn whole_in(
         &mut self,
         file: usize,
@@ -230,16 +243,7 @@ impl Checker<'_> {
                         }
                     }
                     "batch_size" => {
-                        set.batch_size = self
-                            .whole_in(
-                                file,
-                                key,
-                                v,
-                                1.0,
-                                u32::MAX as f64,
-                                "must be a whole number ≥ 1",
-                            )
-                            .map(|x| x as u32);
+                        set.batch_size = self.count_from(file, key, v, 1);
                         batch_at = Some(v.span());
                     }
                     "buffer_size" => {
@@ -253,42 +257,9 @@ impl Checker<'_> {
                         );
                         buffer_at = Some(v.span());
                     }
-                    "learning_starts" => {
-                        set.learning_starts = self
-                            .whole_in(
-                                file,
-                                key,
-                                v,
-                                0.0,
-                                u32::MAX as f64,
-                                "must be a whole number ≥ 0",
-                            )
-                            .map(|x| x as u32)
-                    }
-                    "train_freq" => {
-                        set.train_freq = self
-                            .whole_in(
-                                file,
-                                key,
-                                v,
-                                1.0,
-                                u32::MAX as f64,
-                                "must be a whole number ≥ 1",
-                            )
-                            .map(|x| x as u32)
-                    }
-                    "gradient_steps" => {
-                        set.gradient_steps = self
-                            .whole_in(
-                                file,
-                                key,
-                                v,
-                                1.0,
-                                u32::MAX as f64,
-                                "must be a whole number ≥ 1",
-                            )
-                            .map(|x| x as u32)
-                    }
+                    "learning_starts" => set.learning_starts = self.count_from(file, key, v, 0),
+                    "train_freq" => set.train_freq = self.count_from(file, key, v, 1),
+                    "gradient_steps" => set.gradient_steps = self.count_from(file, key, v, 1),
                     _ => {
                         set.hidden = match v {
                             ParamValue::List { items, span } => {

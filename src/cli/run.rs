@@ -15,7 +15,7 @@ pub struct Args {
     /// continue (with --resume; its plan.json is used).
     pub file: PathBuf,
     /// Which curriculum of the file (needed when it defines several).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, short = 'c', value_name = "NAME")]
     pub curriculum: Option<String>,
     /// Run seeds 0..N instead of the plan's seeds.
     #[arg(long, value_name = "N", conflicts_with = "seed")]

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long)]
     pub task: String,
     /// For a .kcac file with several curricula: which one (tasks are the same in all).
-    #[arg(long)]
+    #[arg(long, short = 'c')]
     pub curriculum: Option<String>,
     #[arg(long, value_enum, default_value = "scripted")]
     pub policy: Policy,
