@@ -42,8 +42,17 @@ impl Progress {
         let bar = match &self.multi {
             Some(m) => {
                 let style = ProgressStyle::with_template(
-                    "{prefix:.bold} [{bar:24.cyan/blue}] {msg} {per_sec:.dim} ETA≤{eta}",
+                    "{prefix:.bold} [{bar:24.cyan/blue}] {msg} {steps_per_s:.dim} ETA≤{eta}",
                 )
+                .map(|s| {
+                    // indicatif's own {per_sec} prints four decimals.
+                    s.with_key(
+                        "steps_per_s",
+                        |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                            let _ = write!(w, "{:.0} steps/s", st.per_sec());
+                        },
+                    )
+                })
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> ");
                 m.add(
