@@ -8,7 +8,7 @@ mod eval;
 mod observables;
 
 pub use eval::{EvalError, Frames, RewardProgram, Value};
-pub use observables::{overlap_fraction, BlockState, GoalState, Observables};
+pub use observables::{aabb_half_extents, overlap_fraction, BlockState, GoalState, Observables};
 
 use crate::num::Num;
 use serde::{Deserialize, Serialize};

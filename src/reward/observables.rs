@@ -35,8 +35,9 @@ pub struct Observables {
     pub goals: [GoalState; 2],
 }
 
-/// Half-extents of the axis-aligned box around a box of `size` rotated by `q` (x, y, z, w).
-fn aabb_half_extents(size: [f64; 3], q: [f64; 4]) -> [f64; 3] {
+/// Half-extents of the axis-aligned box around a box of `size` rotated by `q` (x, y, z, w;
+/// normalised here, so a slightly denormalised quaternion from the solver is fine).
+pub fn aabb_half_extents(size: [f64; 3], q: [f64; 4]) -> [f64; 3] {
     let [x, y, z, w] = q;
     let n = (x * x + y * y + z * z + w * w).sqrt();
     let (x, y, z, w) = if n > 0.0 {

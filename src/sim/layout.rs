@@ -56,32 +56,10 @@ impl Default for Layout {
     }
 }
 
-/// Half-extents of the axis-aligned box around a cube of edge `size` rotated by `q`.
+/// Half-extents of the axis-aligned box around a cube of edge `size` rotated by `q` (the
+/// same box the overlap metric uses).
 pub fn aabb_half_extents(size: f64, q: [f64; 4]) -> [f64; 3] {
-    let [x, y, z, w] = q;
-    let r = [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - z * w),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + z * w),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - x * w),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + x * w),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ];
-    let h = size / 2.0;
-    let mut out = [0.0; 3];
-    for i in 0..3 {
-        out[i] = (r[i][0].abs() + r[i][1].abs() + r[i][2].abs()) * h;
-    }
-    out
+    crate::reward::aabb_half_extents([size; 3], q)
 }
 
 /// Fraction of a goal's (axis-aligned) box that lies inside `ARENA_BB`.
