@@ -360,35 +360,7 @@ pub fn generate(tv: &TaskVectors, req: &GenerateRequest<'_>) -> Result<Generated
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::model::{At, RuleArm, SimBound, SimRange};
-    use crate::num::Num;
-
-    fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
-        Some(SimBound {
-            value: Num::parse(v).unwrap(),
-            inclusive,
-        })
-    }
-
-    pub(crate) fn paper_rules() -> RuleSet {
-        let arm = |lo, hi, after, next: &str, line| RuleArm {
-            range: SimRange { lo, hi },
-            after_episodes: Some(after),
-            next: Some(next.to_string()),
-            text: format!("arm {line}"),
-            at: At::line(line),
-        };
-        RuleSet {
-            name: "paper".into(),
-            at: At::line(1),
-            metric: Metric::Cosine,
-            arms: vec![
-                arm(None, bound("0.45", false), 60, "lr_1e4", 2),
-                arm(bound("0.45", true), bound("0.65", false), 300, "lr_1e4", 3),
-                arm(bound("0.65", true), None, 1200, "lr_1e5", 4),
-            ],
-        }
-    }
+    use crate::analysis::test_support::paper_rules;
 
     fn vectors(rows: &[(&str, &[u8])]) -> TaskVectors {
         let n = rows[0].1.len();

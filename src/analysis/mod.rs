@@ -6,6 +6,8 @@ pub mod generate;
 pub mod model;
 pub mod schedule;
 pub mod similarity;
+#[cfg(test)]
+mod test_support;
 
 pub use generate::{generate, Chain, GenerateError, GenerateRequest, Generated, Rejection};
 pub use model::{

@@ -260,13 +260,7 @@ pub struct GenerateSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
-        Some(SimBound {
-            value: Num::parse(v).unwrap(),
-            inclusive,
-        })
-    }
+    use crate::analysis::test_support::bound;
 
     #[test]
     fn ranges_are_exact_at_bounds() {

@@ -430,42 +430,10 @@ fn prov(field: &str, origin: Origin, filled: Vec<String>) -> Provenance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::model::{Named, RuleArm, SimBound, SimRange, StageSpec};
+    use crate::analysis::model::{Named, StageSpec};
+    use crate::analysis::test_support::paper_rules;
     use crate::num::Num;
     use crate::plan::ir::{Cmp, Evaluation, Metric as StageMetric};
-
-    fn bound(v: &str, inclusive: bool) -> Option<SimBound> {
-        Some(SimBound {
-            value: Num::parse(v).unwrap(),
-            inclusive,
-        })
-    }
-
-    fn paper_rules() -> RuleSet {
-        let arm = |lo, hi, after, next: &str, line| RuleArm {
-            range: SimRange { lo, hi },
-            after_episodes: after,
-            next: Some(next.to_string()),
-            text: format!("arm {line}"),
-            at: At::line(line),
-        };
-        RuleSet {
-            name: "paper".into(),
-            at: At::line(1),
-            metric: Metric::Cosine,
-            arms: vec![
-                arm(None, bound("0.45", false), Some(60), "lr_1e4", 2),
-                arm(
-                    bound("0.45", true),
-                    bound("0.65", false),
-                    Some(300),
-                    "lr_1e4",
-                    3,
-                ),
-                arm(bound("0.65", true), None, Some(1200), "lr_1e5", 4),
-            ],
-        }
-    }
 
     fn params() -> Vec<ParamsSpec> {
         ["lr_1e4", "lr_1e5"]
