@@ -234,16 +234,7 @@ fn fmt_transition(t: &Transition) -> String {
             window,
             at_most,
         } => {
-            let m = match metric {
-                plan::Metric::Success => "success",
-                plan::Metric::Return => "return",
-            };
-            let c = match cmp {
-                plan::Cmp::Ge => ">=",
-                plan::Cmp::Gt => ">",
-                plan::Cmp::Le => "<=",
-                plan::Cmp::Lt => "<",
-            };
+            let (m, c) = (metric.as_str(), cmp.symbol());
             format!(
                 "until {m} {c} {} over {window}, at most {at_most} episodes",
                 threshold.text

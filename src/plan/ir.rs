@@ -182,6 +182,28 @@ pub enum Cmp {
     Lt,
 }
 
+impl Metric {
+    /// The name as the language writes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Metric::Success => "success",
+            Metric::Return => "return",
+        }
+    }
+}
+
+impl Cmp {
+    /// The operator as the language writes it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Cmp::Ge => ">=",
+            Cmp::Gt => ">",
+            Cmp::Le => "<=",
+            Cmp::Lt => "<",
+        }
+    }
+}
+
 /// Fully resolved SAC parameters of one stage (defaults filled in).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

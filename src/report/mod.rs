@@ -13,6 +13,8 @@ pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
 pub use summary::{first_reaching, summarize, CurriculumSummary, MeanStd, SeedSummary};
 pub use table::duration;
 
+pub use crate::plan::Metric;
+
 use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
@@ -201,22 +203,12 @@ pub fn eval_curve(run: &RunData, label: &str, band: Band) -> Curve {
     )
 }
 
-/// What a whole-curriculum figure plots per episode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Metric {
-    /// The stage task's success metric (0..=1).
-    Success,
-    /// The episode return (the stage task's reward summed over the episode): the figure in
-    /// which early learning shows before any success does.
-    Return,
-}
-
-impl Metric {
-    fn of(self, e: &EpisodeRec) -> f64 {
-        match self {
-            Metric::Success => e.success,
-            Metric::Return => e.episode_return,
-        }
+/// A per-episode value of a run's logs.
+fn metric_of(metric: Metric, e: &EpisodeRec) -> f64 {
+    match metric {
+        Metric::Success => e.success,
+        // The episode return: the figure in which early learning shows before any success.
+        Metric::Return => e.episode_return,
     }
 }
 
@@ -238,7 +230,7 @@ pub fn stages_figure(
                     .episodes
                     .iter()
                     .filter(|e| e.stage == k)
-                    .map(|e| metric.of(e))
+                    .map(|e| metric_of(metric, e))
                     .collect();
                 out.extend(smooth(&vals, smooth_w as usize));
             }
@@ -273,10 +265,7 @@ pub fn stages_figure(
             MeanStd::of(&starts).map(|m| (m.mean, format!(" {}", st.task)))
         })
         .collect();
-    let what = match metric {
-        Metric::Success => "success",
-        Metric::Return => "return",
-    };
+    let what = metric.as_str();
     Figure {
         title: format!("{label}: every stage, {what}"),
         x_label: "episode (all stages)".into(),

@@ -37,29 +37,13 @@ impl Fired {
                 mean,
             } => format!(
                 "{} mean over the last {window} episodes {mean:.4} {} {threshold}",
-                metric_name(*metric),
-                cmp_symbol(*cmp)
+                Metric::as_str(*metric),
+                Cmp::symbol(*cmp)
             ),
             Fired::AtMost { at_most, .. } => {
                 format!("at most {at_most} episodes (condition not met)")
             }
         }
-    }
-}
-
-pub(crate) fn metric_name(m: Metric) -> &'static str {
-    match m {
-        Metric::Success => "success",
-        Metric::Return => "return",
-    }
-}
-
-pub(crate) fn cmp_symbol(c: Cmp) -> &'static str {
-    match c {
-        Cmp::Ge => ">=",
-        Cmp::Gt => ">",
-        Cmp::Le => "<=",
-        Cmp::Lt => "<",
     }
 }
 
