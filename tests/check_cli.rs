@@ -1,24 +1,14 @@
 //! `kcacc check` as a user runs it: exit codes, JSON lines, one-line I/O errors, and
 //! hostile inputs that must give a located diagnostic and a non-zero exit, never a crash.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod cli_support;
+use cli_support::{kcacc, stderr};
 
-fn kcacc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("kcacc runs")
-}
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn code(o: &Output) -> i32 {
     o.status.code().expect("exited, not killed by a signal")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {

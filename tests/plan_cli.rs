@@ -1,25 +1,11 @@
 //! `kcacc plan | explain | similarity | generate` from the outside: outputs, files and exit
 //! codes (0 clean, 1 errors or no answer, 2 usage or I/O).
 
+mod cli_support;
+use cli_support::{kcacc, stderr, stdout};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn kcacc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run kcacc")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use std::process::Output;
 
 fn code(o: &Output) -> i32 {
     o.status.code().expect("an exit code")

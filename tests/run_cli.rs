@@ -3,31 +3,19 @@
 //! weights carried over, parameters switched, complete logs, interrupt + resume equal to
 //! an uninterrupted run, and bad input refused with clear messages.
 
+mod cli_support;
+use cli_support::{kcacc, text};
+
 mod run_support;
 
 use run_support::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/run_fixtures")
         .join(name)
-}
-
-fn kcacc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(args)
-        .output()
-        .expect("run kcacc")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn run_tiny(out: &Path, extra: &[&str]) -> Output {

@@ -5,28 +5,14 @@
 //! Goldens: `tests/golden/sweeps/*.list` and `*.sbatch`, compared byte for byte;
 //! regenerate with `KCAC_BLESS=1 cargo test --test sweep_cli` and review the diff.
 
+mod cli_support;
+use cli_support::{kcacc, stderr, stdout};
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn kcacc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("kcacc runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn golden(name: &str, actual: &str) {

@@ -3,23 +3,10 @@
 //! skips what is complete, a job that cannot run fails without stopping the others and is
 //! listed in the report, and once repaired only that job runs again.
 
+mod cli_support;
+use cli_support::{kcacc, text};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn kcacc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(args)
-        .output()
-        .expect("run kcacc")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// The tiny `kcacc run` fixture with a sweep over the first stage's length and two seeds.
 fn sweep_file(dir: &Path) -> PathBuf {
