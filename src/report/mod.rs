@@ -129,8 +129,14 @@ fn aggregate(label: String, xs: Vec<f64>, per_x: Vec<Vec<f64>>, band: Band) -> C
     c
 }
 
-/// Success vs target-stage episode, each seed smoothed, aggregated over seeds.
-pub fn target_curve(run: &RunData, label: &str, smooth_w: u32, band: Band) -> Curve {
+/// A metric vs target-stage episode, each seed smoothed, aggregated over seeds.
+pub fn target_curve(
+    run: &RunData,
+    label: &str,
+    smooth_w: u32,
+    band: Band,
+    metric: Metric,
+) -> Curve {
     let series: Vec<Vec<f64>> = run
         .seeds
         .iter()
@@ -138,7 +144,7 @@ pub fn target_curve(run: &RunData, label: &str, smooth_w: u32, band: Band) -> Cu
             smooth(
                 &summary::target_episodes(run, s)
                     .iter()
-                    .map(|e| e.success)
+                    .map(|e| metric_of(metric, e))
                     .collect::<Vec<_>>(),
                 smooth_w as usize,
             )
@@ -342,13 +348,28 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         curves: runs
             .iter()
             .zip(&labels)
-            .map(|(r, l)| target_curve(r, l, smooth_w, opts.band))
+            .map(|(r, l)| target_curve(r, l, smooth_w, opts.band, Metric::Success))
             .collect(),
         markers: vec![],
         unit_y: true,
     };
     files.extend(plot::save(&fig, &opts.out, "success")?);
     plot_names.push("success.png".to_string());
+
+    let fig = Figure {
+        title: format!("Target task {target}: training return"),
+        x_label: format!("episode of the target stage ({band_name})"),
+        y_label: format!("return (moving mean over {smooth_w} episodes)"),
+        curves: runs
+            .iter()
+            .zip(&labels)
+            .map(|(r, l)| target_curve(r, l, smooth_w, opts.band, Metric::Return))
+            .collect(),
+        markers: vec![],
+        unit_y: false,
+    };
+    files.extend(plot::save(&fig, &opts.out, "return")?);
+    plot_names.push("return.png".to_string());
 
     if runs.iter().any(|r| {
         r.seeds
