@@ -107,6 +107,7 @@ fn a_tiny_curriculum_runs_resumes_and_reports() {
         text(&o)
     );
     assert!(dir.path().join("rep/success.png").exists());
+    assert!(dir.path().join("rep/return.png").exists());
     let o = kcacc(&["report", whole.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(whole.join("report/summary.md").exists());

@@ -198,11 +198,14 @@ pub fn run(args: Args) -> ExitCode {
         };
         progress.println(&line);
     }
-    if summary.interrupted() || failed {
+    let dir = shell_word(&out.display().to_string());
+    if failed {
         eprintln!(
-            "kcacc run: to continue: kcacc run {} --resume",
-            shell_word(&out.display().to_string())
+            "kcacc run: once the error above is dealt with, `kcacc run {dir} --resume` continues \
+             the seeds that did not finish (`--force` starts the run over)"
         );
+    } else if summary.interrupted() {
+        eprintln!("kcacc run: to continue: kcacc run {dir} --resume");
     }
     if failed {
         ExitCode::from(1)
@@ -210,9 +213,8 @@ pub fn run(args: Args) -> ExitCode {
         ExitCode::from(130)
     } else {
         eprintln!(
-            "kcacc run: done; logs in {} (plots: kcacc report {})",
-            out.display(),
-            shell_word(&out.display().to_string())
+            "kcacc run: done; logs in {} (plots: kcacc report {dir})",
+            out.display()
         );
         ExitCode::SUCCESS
     }
