@@ -67,6 +67,28 @@ fn a_tiny_curriculum_runs_resumes_and_reports() {
             .exists());
         let evals = read_csv(&whole.join(format!("seed_{seed}/evals.csv")));
         assert_eq!(column(&evals, "stage_episode"), ["2", "3", "2", "3"]);
+        // The stage's saved weights, replayed by `kcacc sim`, give the return of the stage's
+        // last (deterministic) evaluation: the same policy, the same world.
+        let weights = whole.join(format!("seed_{seed}/checkpoints/stage_1_reach"));
+        let o = kcacc(&[
+            "sim",
+            whole.join("plan.json").to_str().unwrap(),
+            "--task",
+            "reach",
+            "--policy",
+            weights.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        let replayed: f64 = text(&o)
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("return"))
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no return line: {}", text(&o)));
+        let evaluated: f64 = column(&evals, "return")[1].parse().unwrap();
+        assert!(
+            (replayed - evaluated).abs() < 1e-5,
+            "sim {replayed} vs last stage-1 evaluation {evaluated}"
+        );
     }
     let plan: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("plan.json")).unwrap()).unwrap();

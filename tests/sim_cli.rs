@@ -150,3 +150,65 @@ fn bad_inputs_are_clear_errors() {
     );
     assert!(!String::from_utf8_lossy(&out.stderr).is_empty());
 }
+
+#[test]
+fn a_trained_policy_runs_from_its_weights_file_and_wrong_files_are_refused() {
+    use kcac::rl::{Sac, SacConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let plan = plan_file(&dir);
+    let config = SacConfig {
+        hidden: vec![16],
+        ..Default::default()
+    };
+    let cpu = candle_core::Device::Cpu;
+    let stage = dir.path().join("stage_1_stack");
+    std::fs::create_dir_all(&stage).unwrap();
+    Sac::new(84, 9, &config, 7, &cpu)
+        .unwrap()
+        .save_weights(stage.join("weights.safetensors"))
+        .unwrap();
+    let sim = |policy: &str| {
+        kcacc()
+            .args(["sim", plan.to_str().unwrap(), "--task", "stack"])
+            .args(["--policy", policy, "--steps", "40"])
+            .output()
+            .unwrap()
+    };
+    // The stage directory and the file itself; the mean action is deterministic.
+    let by_dir = sim(stage.to_str().unwrap());
+    let by_file = sim(stage.join("weights.safetensors").to_str().unwrap());
+    let text = |o: &std::process::Output| String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        by_dir.status.success(),
+        "{}{}",
+        text(&by_dir),
+        String::from_utf8_lossy(&by_dir.stderr)
+    );
+    assert!(text(&by_dir).contains("weights.safetensors  seed 0  steps 40"));
+    assert_eq!(text(&by_dir), text(&by_file));
+
+    // A full checkpoint is not a weights file; nor is a policy for another task shape.
+    let ckpt = dir.path().join("ckpt");
+    Sac::new(84, 9, &config, 7, &cpu)
+        .unwrap()
+        .save_checkpoint(&ckpt)
+        .unwrap();
+    let o = sim(ckpt.join("learner.safetensors").to_str().unwrap());
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("kcac-sac-weights"), "{err}");
+    let small = dir.path().join("small.safetensors");
+    Sac::new(3, 1, &config, 7, &cpu)
+        .unwrap()
+        .save_weights(&small)
+        .unwrap();
+    let o = sim(small.to_str().unwrap());
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("trained for 3 observations and 1 actions"),
+        "{err}"
+    );
+    let o = sim(dir.path().join("nothing.safetensors").to_str().unwrap());
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,9 +1,11 @@
-//! `kcacc sim`: one episode of a plan task in the built-in simulator with a fixed policy.
+//! `kcacc sim`: one episode of a plan task in the built-in simulator with a fixed policy:
+//! scripted, random, zero, or a trained one from a run's weights file.
 
 use clap::ValueEnum;
 use kcac::env::Env;
 use kcac::plan::{Plan, PlanLoadErrorKind, PlanSourceError};
 use kcac::reward::overlap_fraction;
+use kcac::rl::{ActMode, Sac};
 use kcac::run::task_env::TaskEnv;
 use kcac::sim::ScriptedController;
 use rand::{Rng, SeedableRng};
@@ -22,6 +24,36 @@ pub enum Policy {
     Zero,
 }
 
+/// `--policy`: a named policy or a trained policy's weights.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PolicyArg {
+    Named(Policy),
+    /// A `weights.safetensors` written at a stage's end, or the stage checkpoint directory
+    /// holding one; the policy's mean action is used.
+    Weights(PathBuf),
+}
+
+fn parse_policy(s: &str) -> Result<PolicyArg, String> {
+    if let Ok(p) = Policy::from_str(s, true) {
+        return Ok(PolicyArg::Named(p));
+    }
+    let path = PathBuf::from(s);
+    let file = if path.is_dir() {
+        path.join(kcac::run::backends::STAGE_WEIGHTS)
+    } else {
+        path
+    };
+    if file.is_file() {
+        Ok(PolicyArg::Weights(file))
+    } else {
+        Err(format!(
+            "`{s}` is neither scripted, random, zero nor a weights file (a stage's \
+             `{}` or its checkpoint directory)",
+            kcac::run::backends::STAGE_WEIGHTS
+        ))
+    }
+}
+
 #[derive(clap::Args)]
 pub struct Args {
     /// A plan (.json, from `kcacc plan`) or a curriculum file (.kcac).
@@ -32,8 +64,10 @@ pub struct Args {
     /// For a .kcac file with several curricula: which one (tasks are the same in all).
     #[arg(long, short = 'c')]
     pub curriculum: Option<String>,
-    #[arg(long, value_enum, default_value = "scripted")]
-    pub policy: Policy,
+    /// scripted | random | zero, or a trained policy: a stage's weights file
+    /// (`RUN/seed_S/checkpoints/stage_K_TASK/weights.safetensors`) or its directory.
+    #[arg(long, default_value = "scripted", value_parser = parse_policy, value_name = "POLICY|PATH")]
+    pub policy: PolicyArg,
     /// Control steps to run (default and maximum: the task's episode length).
     #[arg(long)]
     pub steps: Option<u32>,
@@ -102,19 +136,43 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
     let mut action = vec![0.0f32; env.action_dim()];
     env.reset(args.seed, &mut obs).map_err(|e| e.to_string())?;
     let mut scripted = ScriptedController::new(Default::default(), env.control_dt());
+    let mut learned = match &args.policy {
+        PolicyArg::Weights(path) => {
+            let sac = Sac::from_weights(path, &candle_core::Device::Cpu)
+                .map_err(|e| format!("cannot use the policy {}: {e}", path.display()))?;
+            if (sac.obs_dim(), sac.act_dim()) != (env.observation_dim(), env.action_dim()) {
+                return Err(format!(
+                    "the policy {} was trained for {} observations and {} actions, this task has {} and {}",
+                    path.display(),
+                    sac.obs_dim(),
+                    sac.act_dim(),
+                    env.observation_dim(),
+                    env.action_dim()
+                ));
+            }
+            Some(sac)
+        }
+        PolicyArg::Named(_) => None,
+    };
     // A stream of its own so the actions do not depend on how many draws the reset made.
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x5eed_0f_a11_ac7);
+    let is_scripted = args.policy == PolicyArg::Named(Policy::Scripted);
     let names: Vec<String> = env.component_names().to_vec();
     let mut sums = vec![0.0; names.len()];
     let mut total = 0.0;
     let mut taken = 0;
     for _ in 0..steps {
-        match args.policy {
-            Policy::Scripted => scripted.act(env.observables(), &mut action),
-            Policy::Random => action
+        match (&args.policy, learned.as_mut()) {
+            (_, Some(sac)) => sac
+                .act(&obs, ActMode::Deterministic, &mut action)
+                .map_err(|e| format!("step {}: the policy failed: {e}", taken + 1))?,
+            (PolicyArg::Named(Policy::Scripted), _) => scripted.act(env.observables(), &mut action),
+            (PolicyArg::Named(Policy::Random), _) => action
                 .iter_mut()
                 .for_each(|a| *a = rng.random_range(-1.0..=1.0)),
-            Policy::Zero => action.iter_mut().for_each(|a| *a = 0.0),
+            (PolicyArg::Named(Policy::Zero) | PolicyArg::Weights(_), _) => {
+                action.iter_mut().for_each(|a| *a = 0.0)
+            }
         }
         let step = env
             .step(&action, &mut obs)
@@ -142,7 +200,7 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
                 "joint_positions": o.joint_positions,
                 "block_1": o.blocks[0].position,
                 "block_2": o.blocks[1].position,
-                "phase": if args.policy == Policy::Scripted { format!("{:?}", scripted.phase()) } else { String::new() },
+                "phase": if is_scripted { format!("{:?}", scripted.phase()) } else { String::new() },
             });
             writeln!(w, "{line}").map_err(|e| format!("writing the trace: {e}"))?;
         }
@@ -157,9 +215,12 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
     println!(
         "task {}  policy {}  seed {}  steps {taken}  ({:.2} s simulated)",
         env.task_name(),
-        args.policy
-            .to_possible_value()
-            .map_or_else(String::new, |v| v.get_name().to_string()),
+        match &args.policy {
+            PolicyArg::Named(p) => p
+                .to_possible_value()
+                .map_or_else(String::new, |v| v.get_name().to_string()),
+            PolicyArg::Weights(path) => path.display().to_string(),
+        },
         args.seed,
         o.time
     );
@@ -181,7 +242,7 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
         p(o.blocks[0].position),
         p(o.blocks[1].position)
     );
-    if args.policy == Policy::Scripted {
+    if is_scripted {
         println!("scripted phase at the end: {:?}", scripted.phase());
     }
     Ok(())

@@ -259,6 +259,34 @@ impl Sac {
         self.load_weight_tensors(&loaded)
     }
 
+    /// A learner holding the weights of a file written by [`Sac::save_weights`] (a stage's
+    /// `weights.safetensors`), for acting: its sizes and hidden layers come from the file's
+    /// metadata, the rest of its configuration is the default.
+    pub fn from_weights(path: impl AsRef<Path>, device: &candle_core::Device) -> Result<Sac> {
+        let path = path.as_ref();
+        let loaded = Loaded::read(path)?;
+        let meta = check_format(&loaded, WEIGHTS_FORMAT)?;
+        let size = |key: &str| -> Result<usize> {
+            meta.get(key).and_then(|v| v.parse().ok()).ok_or_else(|| {
+                corrupt(
+                    path,
+                    format!("missing or unreadable `{key}` in the metadata"),
+                )
+            })
+        };
+        let hidden: Vec<usize> = meta
+            .get("hidden")
+            .and_then(|h| serde_json::from_str(h).ok())
+            .ok_or_else(|| corrupt(path, "missing or unreadable `hidden` in the metadata"))?;
+        let config = super::SacConfig {
+            hidden,
+            ..Default::default()
+        };
+        let mut sac = Sac::new(size("obs_dim")?, size("act_dim")?, &config, 0, device)?;
+        sac.load_weight_tensors(&loaded)?;
+        Ok(sac)
+    }
+
     fn load_weight_tensors(&mut self, loaded: &Loaded) -> Result<()> {
         // Read and check everything first, so a bad file changes nothing.
         let mut actor = kernels::to_host(&self.actor.flat_values()?)?;
