@@ -114,6 +114,14 @@ fn threshold_accounting_follows_the_moving_mean() {
         assert_eq!(mine.to_threshold, expect.map(|e| e as u32));
         let last: f64 = target[target.len() - 3..].iter().sum::<f64>() / 3.0;
         assert!((mine.final_success.unwrap() - last).abs() < 1e-12);
+        let returns: Vec<f64> = seed
+            .episodes
+            .iter()
+            .filter(|e| e.stage == 2)
+            .map(|e| e.episode_return)
+            .collect();
+        let last: f64 = returns[returns.len() - 3..].iter().sum::<f64>() / 3.0;
+        assert!((mine.final_return.unwrap() - last).abs() < 1e-12);
     }
 }
 

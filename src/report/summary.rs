@@ -40,6 +40,8 @@ pub struct SeedSummary {
     pub to_threshold: Option<u32>,
     /// Mean success over the last `window` target-stage episodes.
     pub final_success: Option<f64>,
+    /// Mean return over the same episodes (where curricula differ before any succeeds).
+    pub final_return: Option<f64>,
     /// Mean success of the last evaluation round of the target stage.
     pub final_eval_success: Option<f64>,
     pub wall_s: f64,
@@ -57,6 +59,7 @@ pub struct CurriculumSummary {
     pub pre_episodes: Vec<Option<MeanStd>>,
     pub to_threshold: Option<MeanStd>,
     pub final_success: Option<MeanStd>,
+    pub final_return: Option<MeanStd>,
     pub final_eval_success: Option<MeanStd>,
     pub wall_s: Option<MeanStd>,
 }
@@ -99,8 +102,12 @@ pub fn summarize(run: &RunData, label: &str, window: u32) -> CurriculumSummary {
             let pre_episodes = (1..n)
                 .map(|k| s.episodes.iter().filter(|e| e.stage == k).count() as u32)
                 .collect();
-            let target: Vec<f64> = target_episodes(run, s).iter().map(|e| e.success).collect();
-            let last = &target[target.len().saturating_sub(window.max(1) as usize)..];
+            let episodes = target_episodes(run, s);
+            let target: Vec<f64> = episodes.iter().map(|e| e.success).collect();
+            let from = target.len().saturating_sub(window.max(1) as usize);
+            let last = &target[from..];
+            let last_returns: Vec<f64> =
+                episodes[from..].iter().map(|e| e.episode_return).collect();
             let last_eval = s
                 .evals
                 .iter()
@@ -122,6 +129,7 @@ pub fn summarize(run: &RunData, label: &str, window: u32) -> CurriculumSummary {
                 target_episodes: target.len() as u32,
                 to_threshold: first_reaching(&target, window as usize, run.solved_above),
                 final_success: MeanStd::of(last).map(|m| m.mean),
+                final_return: MeanStd::of(&last_returns).map(|m| m.mean),
                 final_eval_success,
                 wall_s: s.wall_s,
                 finished: s.finished,
@@ -141,6 +149,7 @@ pub fn summarize(run: &RunData, label: &str, window: u32) -> CurriculumSummary {
             .collect(),
         to_threshold: collect(&|s| s.to_threshold.map(f64::from)),
         final_success: collect(&|s| s.final_success),
+        final_return: collect(&|s| s.final_return),
         final_eval_success: collect(&|s| s.final_eval_success),
         wall_s: collect(&|s| Some(s.wall_s)),
         seeds,

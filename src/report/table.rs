@@ -13,6 +13,14 @@ fn episodes(m: &Option<MeanStd>) -> String {
     }
 }
 
+fn amount(m: &Option<MeanStd>) -> String {
+    match m {
+        None => "—".into(),
+        Some(m) if m.n == 1 => format!("{:.2}", m.mean),
+        Some(m) => format!("{:.2} ± {:.2}", m.mean, m.std),
+    }
+}
+
 fn fraction(m: &Option<MeanStd>) -> String {
     match m {
         None => "—".into(),
@@ -85,7 +93,7 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
             md,
             "Target task `{}` (success reduced per episode as `{}`). \"To threshold\" is the first \
              target-stage episode at which the mean success over the last {} episodes reaches {}; \
-             \"final success\" is the mean over the last {} target-stage episodes. Mean ± std over seeds.\n",
+             \"final success\" and \"final return\" are means over the last {} target-stage episodes. Mean ± std over seeds.\n",
             s.target, first.reduce, s.window, s.threshold, s.window
         );
         if targets.iter().any(|t| *t != s.target) {
@@ -99,7 +107,7 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
     let any_eval = runs.iter().any(|(_, s)| s.final_eval_success.is_some());
     let _ = write!(
         md,
-        "| curriculum | seeds | pre-training episodes | target episodes to threshold | total episodes | final success |"
+        "| curriculum | seeds | pre-training episodes | target episodes to threshold | total episodes | final success | final return |"
     );
     if any_eval {
         let _ = write!(md, " final eval success |");
@@ -107,7 +115,7 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
     let _ = writeln!(md, " wall time per seed |");
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|{}---|",
+        "|---|---|---|---|---|---|---|{}---|",
         if any_eval { "---|" } else { "" }
     );
     for (_, s) in runs {
@@ -119,12 +127,13 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
         };
         let _ = write!(
             md,
-            "| {} | {seeds} | {} | {} | {} | {} |",
+            "| {} | {seeds} | {} | {} | {} | {} | {} |",
             s.label,
             pre(s),
             reached(s),
             total(s),
-            fraction(&s.final_success)
+            fraction(&s.final_success),
+            amount(&s.final_return)
         );
         if any_eval {
             let _ = write!(md, " {} |", fraction(&s.final_eval_success));
@@ -151,8 +160,8 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
         if !run.missing_seeds.is_empty() {
             let _ = writeln!(md, "Seeds without data yet: {:?}.\n", run.missing_seeds);
         }
-        let _ = writeln!(md, "| seed | pre-training | target episodes | to threshold | final success | final eval success | wall time | finished |");
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| seed | pre-training | target episodes | to threshold | final success | final return | final eval success | wall time | finished |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
         for x in &s.seeds {
             let pre = if x.pre_episodes.is_empty() {
                 "0".to_string()
@@ -165,7 +174,7 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
             };
             let _ = writeln!(
                 md,
-                "| {} | {pre} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {pre} | {} | {} | {} | {} | {} | {} | {} |",
                 x.seed,
                 x.target_episodes,
                 x.to_threshold
@@ -173,6 +182,9 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
                     .unwrap_or_else(|| "—".into()),
                 x.final_success
                     .map(|v| format!("{v:.3}"))
+                    .unwrap_or_else(|| "—".into()),
+                x.final_return
+                    .map(|v| format!("{v:.2}"))
                     .unwrap_or_else(|| "—".into()),
                 x.final_eval_success
                     .map(|v| format!("{v:.3}"))
