@@ -188,22 +188,14 @@ impl TaskVectors {
         basis: Vec<String>,
         tasks: impl IntoIterator<Item = (&'a str, &'a [RewardItem])>,
     ) -> TaskVectors {
-        let words = basis.len().div_ceil(64);
-        let mut tv = TaskVectors {
-            basis,
-            tasks: Vec::new(),
-            presence: Vec::new(),
-            weights: Vec::new(),
-            bits: Vec::new(),
-            counts: Vec::new(),
-            norms: Vec::new(),
-        };
+        let (mut names, mut presence, mut weights) = (Vec::new(), Vec::new(), Vec::new());
         for (name, reward) in tasks {
-            let weights = weight_vector(reward, &tv.basis);
-            let presence: Vec<u8> = weights.iter().map(|w| u8::from(*w != 0.0)).collect();
-            tv.push(name.to_string(), presence, weights, words);
+            let w = weight_vector(reward, &basis);
+            presence.push(w.iter().map(|w| u8::from(*w != 0.0)).collect());
+            names.push(name.to_string());
+            weights.push(w);
         }
-        tv
+        TaskVectors::from_vectors(basis, names, presence, weights)
     }
 
     /// From vectors already computed (e.g. read from a plan).

@@ -3,7 +3,7 @@
 //! and lowered, then usage is counted for the unused warnings. The passes themselves live
 //! in the sibling modules (`expr`, `task`, `params`, `rules`, `curriculum`).
 
-use super::diagnostic::{Diagnostic, SourceFile};
+use super::diagnostic::{Diagnostic, Label, SourceFile};
 use super::model::{self, Loc, Program};
 use crate::syntax::{ast, Span};
 use std::collections::{HashMap, HashSet};
@@ -208,6 +208,24 @@ impl<'a> Checker<'a> {
         let d = Diagnostic::error(code, message).at(&self.files[file], span, label);
         self.diags.push(d);
         self.diags.last_mut().expect("just pushed")
+    }
+
+    /// An error at `again` for something already written at `first` ("again here" / "first
+    /// here"), for the caller to add help to.
+    pub fn again(
+        &mut self,
+        code: &'static str,
+        file: usize,
+        first: Span,
+        again: Span,
+        message: impl Into<String>,
+    ) -> &mut Diagnostic {
+        let d = self.error(code, file, again, message, "again here");
+        d.secondary.push(Label {
+            span: first,
+            text: "first here".into(),
+        });
+        d
     }
 
     pub fn names_of(&self, kind: Kind) -> Vec<&'a str> {

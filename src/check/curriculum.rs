@@ -1,7 +1,6 @@
 //! Curricula (stages, lengths, params, seeds, transfer, evaluation) and generate blocks.
 
 use super::checker::{did_you_mean, Checker, Kind};
-use super::diagnostic::Label;
 use super::model::{self, Cmp, Length, Metric};
 use crate::syntax::ast::{self, CmpOp, CurriculumItem, GenerateItem, NumLit, StageMod};
 use crate::syntax::Span;
@@ -49,18 +48,7 @@ impl Checker<'_> {
         what: &str,
     ) -> bool {
         if let Some(first) = *seen {
-            self.error(
-                code,
-                file,
-                at,
-                format!("`{what}` is written twice"),
-                "again here",
-            )
-            .secondary
-            .push(Label {
-                span: first,
-                text: "first here".into(),
-            });
+            self.again(code, file, first, at, format!("`{what}` is written twice"));
             return true;
         }
         *seen = Some(at);

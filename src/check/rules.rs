@@ -2,7 +2,7 @@
 //! similarity 0..=1 with no gap and no overlap (each named as an interval).
 
 use super::checker::{did_you_mean, Checker, Kind};
-use super::diagnostic::{Diagnostic, Label};
+use super::diagnostic::Diagnostic;
 use super::model::{self, Bound};
 use crate::num::Num;
 use crate::syntax::ast::{CmpOp, RuleAction, RuleCond};
@@ -177,18 +177,13 @@ impl Checker<'_> {
                     match a {
                         RuleAction::After { episodes, span } => {
                             if let Some(first) = after_span {
-                                self.error(
+                                self.again(
                                     "kcac::rules::action",
                                     file,
+                                    first,
                                     *span,
                                     "this arm says `after` twice",
-                                    "again here",
-                                )
-                                .secondary
-                                .push(Label {
-                                    span: first,
-                                    text: "first here".into(),
-                                });
+                                );
                                 continue;
                             }
                             after_span = Some(*span);
@@ -208,18 +203,13 @@ impl Checker<'_> {
                         }
                         RuleAction::Next { params, span } => {
                             if let Some(first) = next_span {
-                                self.error(
+                                self.again(
                                     "kcac::rules::action",
                                     file,
+                                    first,
                                     *span,
                                     "this arm says `next` twice",
-                                    "again here",
-                                )
-                                .secondary
-                                .push(Label {
-                                    span: first,
-                                    text: "first here".into(),
-                                });
+                                );
                                 continue;
                             }
                             next_span = Some(*span);

@@ -216,18 +216,13 @@ impl Checker<'_> {
     }
 
     fn twice_at(&mut self, file: usize, first: Span, again: Span, what: &str) {
-        self.error(
+        self.again(
             DUPLICATE,
             file,
+            first,
             again,
             format!("`{what}` is written twice in this sweep"),
-            "again here",
-        )
-        .secondary
-        .push(Label {
-            span: first,
-            text: "first here".into(),
-        });
+        );
     }
 
     /// The position of the base curriculum's stage on `task`.
@@ -298,18 +293,13 @@ impl Checker<'_> {
     }
 
     fn duplicate_value(&mut self, file: usize, first: Span, again: Span, text: &str) {
-        self.error(
+        self.again(
             "kcac::sweep::duplicate_value",
             file,
+            first,
             again,
             format!("`{text}` is listed twice on this axis"),
-            "again here",
-        )
-        .secondary
-        .push(Label {
-            span: first,
-            text: "first here".into(),
-        });
+        );
     }
 
     /// Names of declarations of `kind`, each known and listed once.
