@@ -33,6 +33,36 @@ impl ProcessRunner {
             .open(log)
             .map_err(|e| format!("cannot open {}: {e}", log.display()))
     }
+
+    /// `kcacc ARGS` with stdout and stderr appended to `log_path` after a `=== header`
+    /// line; `Ok` when it exited 0, else the reason it did not with the log's tail.
+    fn run_logged(&self, args: &[String], log_path: &Path, header: &str) -> Result<(), String> {
+        let mut log = self.log_file(log_path)?;
+        let _ = writeln!(log, "=== {header}");
+        let err_log = log
+            .try_clone()
+            .map_err(|e| format!("cannot open {}: {e}", log_path.display()))?;
+        let status = Command::new(&self.kcacc)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(log)
+            .stderr(err_log)
+            .status()
+            .map_err(|e| format!("cannot start {}: {e}", self.kcacc.display()))?;
+        if status.success() {
+            return Ok(());
+        }
+        let how = match status.code() {
+            Some(c) => format!("exit status {c}"),
+            None => "killed by a signal".to_string(),
+        };
+        Err(format!(
+            "kcacc {} failed ({how}); log {}:{}",
+            args.first().map_or("", String::as_str),
+            log_path.display(),
+            tail(log_path, TAIL_LINES)
+        ))
+    }
 }
 
 /// The last `n` non-empty lines of a file, indented, for an error message.
@@ -52,7 +82,6 @@ impl JobRunner for ProcessRunner {
     }
 
     fn run(&self, job: &JobPaths) -> Result<(), String> {
-        let mut log = self.log_file(&job.log)?;
         let args: Vec<String> = vec![
             "run".into(),
             job.plan.display().to_string(),
@@ -62,63 +91,19 @@ impl JobRunner for ProcessRunner {
             job.dir.display().to_string(),
             "--resume".into(),
         ];
-        let _ = writeln!(log, "=== kcacc {}", args.join(" "));
-        let err_log = log
-            .try_clone()
-            .map_err(|e| format!("cannot open {}: {e}", job.log.display()))?;
-        let status = Command::new(&self.kcacc)
-            .args(&args)
-            .stdin(Stdio::null())
-            .stdout(log)
-            .stderr(err_log)
-            .status()
-            .map_err(|e| format!("cannot start {}: {e}", self.kcacc.display()))?;
-        if status.success() {
-            Ok(())
-        } else {
-            let how = match status.code() {
-                Some(c) => format!("exit status {c}"),
-                None => "killed by a signal".to_string(),
-            };
-            Err(format!(
-                "kcacc run failed ({how}); log {}:{}",
-                job.log.display(),
-                tail(&job.log, TAIL_LINES)
-            ))
-        }
+        self.run_logged(&args, &job.log, &format!("kcacc {}", args.join(" ")))
     }
 
     fn report(&self, dirs: &[PathBuf], out: &Path) -> Result<(), String> {
-        let log_path = out.with_extension("log");
-        let mut log = self.log_file(&log_path)?;
-        let _ = writeln!(
-            log,
-            "=== kcacc report ({} run directories) --out {}",
+        let mut args = vec!["report".to_string()];
+        args.extend(dirs.iter().map(|d| d.display().to_string()));
+        args.extend(["--out".to_string(), out.display().to_string()]);
+        let header = format!(
+            "kcacc report ({} run directories) --out {}",
             dirs.len(),
             out.display()
         );
-        let err_log = log
-            .try_clone()
-            .map_err(|e| format!("cannot open {}: {e}", log_path.display()))?;
-        let status = Command::new(&self.kcacc)
-            .arg("report")
-            .args(dirs)
-            .arg("--out")
-            .arg(out)
-            .stdin(Stdio::null())
-            .stdout(log)
-            .stderr(err_log)
-            .status()
-            .map_err(|e| format!("cannot start {}: {e}", self.kcacc.display()))?;
-        if status.success() {
-            Ok(())
-        } else {
-            Err(format!(
-                "kcacc report failed; log {}:{}",
-                log_path.display(),
-                tail(&log_path, TAIL_LINES)
-            ))
-        }
+        self.run_logged(&args, &out.with_extension("log"), &header)
     }
 }
 
