@@ -403,11 +403,11 @@ impl Checker<'_> {
             );
             d.secondary.push(crate::check::diagnostic::Label {
                 span: le.span,
-                text: format!("{}", a.ty.name()),
+                text: a.ty.name().to_string(),
             });
             d.secondary.push(crate::check::diagnostic::Label {
                 span: re.span,
-                text: format!("{}", b.ty.name()),
+                text: b.ty.name().to_string(),
             });
             d.help = help;
         };

@@ -59,7 +59,7 @@ fn pre(s: &CurriculumSummary) -> String {
 /// The paper's accounting, e.g. `60 + 900 + 540 = 1500`.
 fn total(s: &CurriculumSummary) -> String {
     let pre_sum: f64 = s.pre_episodes.iter().flatten().map(|m| m.mean).sum();
-    let mut parts: Vec<String> = s.pre_episodes.iter().map(|m| episodes(m)).collect();
+    let mut parts: Vec<String> = s.pre_episodes.iter().map(episodes).collect();
     match &s.to_threshold {
         Some(t) => {
             parts.push(format!("{:.0}", t.mean));

@@ -79,7 +79,7 @@ impl RunDir {
             return Err(RunError::io(
                 "use as the output directory",
                 root,
-                std::io::Error::new(std::io::ErrorKind::Other, "it is not a directory"),
+                std::io::Error::other("it is not a directory"),
             ));
         }
         let entries: Vec<PathBuf> = match fs::read_dir(root) {
