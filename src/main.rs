@@ -29,7 +29,7 @@ enum Command {
     Similarity(cli::plan::SimilarityArgs),
     /// Enumerate and rank curricula for a target task (the paper's G).
     Generate(cli::plan::GenerateArgs),
-    /// Run one episode of a task in the built-in simulator with a fixed policy.
+    /// Run one episode of a task in the built-in simulator: scripted, random, zero or a trained policy.
     Sim(cli::sim::Args),
     /// Train a curriculum: every stage, every seed.
     Run(cli::run::Args),
