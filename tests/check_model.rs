@@ -223,9 +223,9 @@ fn params_values() {
     );
     assert_eq!(
         s.target_entropy,
-        Some(model::TargetEntropy::Value(
-            kcac::num::Num::parse("-9").unwrap()
-        ))
+        Some(model::TargetEntropy::Value {
+            value: kcac::num::Num::parse("-9").unwrap()
+        })
     );
     assert_eq!(s.hidden, Some(vec![64, 32, 16]));
     assert_eq!(s.learning_starts, Some(0));

@@ -11,6 +11,8 @@
 
 use super::diagnostic::SourceFile;
 use crate::num::Num;
+/// The plan's own types where the checked model means exactly the same.
+pub use crate::plan::ir::{Cmp, Metric, TargetEntropy};
 use crate::reward::{self, Entity};
 use crate::syntax::Span;
 use std::path::PathBuf;
@@ -252,13 +254,6 @@ pub enum EntCoef {
     },
 }
 
-#[derive(Debug, Clone, PartialEq)]
-pub enum TargetEntropy {
-    /// −dim(action).
-    Auto,
-    Value(Num),
-}
-
 /// `params name { ... }`: only the keys written are set; the plan fills the rest.
 #[derive(Debug, Clone)]
 pub struct ParamSet {
@@ -336,23 +331,6 @@ impl RuleArm {
         };
         above && below
     }
-}
-
-/// The metric an `until` transition watches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Metric {
-    /// The task's success metric, reduced per episode.
-    Success,
-    /// The episode return.
-    Return,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Cmp {
-    Lt,
-    Le,
-    Gt,
-    Ge,
 }
 
 /// A stage's own length, when written.

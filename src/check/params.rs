@@ -235,7 +235,9 @@ impl Checker<'_> {
                     "target_entropy" => {
                         set.target_entropy = match v {
                             ParamValue::Auto { init: None, .. } => Some(TargetEntropy::Auto),
-                            ParamValue::Number(n) => Some(TargetEntropy::Value(n.num.clone())),
+                            ParamValue::Number(n) => Some(TargetEntropy::Value {
+                                value: n.num.clone(),
+                            }),
                             _ => {
                                 self.value_kind(file, key, v, "`auto` or a number");
                                 None

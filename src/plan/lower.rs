@@ -69,13 +69,6 @@ fn ent_coef(e: &m::EntCoef) -> ir::EntCoef {
     }
 }
 
-fn target_entropy(t: &m::TargetEntropy) -> ir::TargetEntropy {
-    match t {
-        m::TargetEntropy::Auto => ir::TargetEntropy::Auto,
-        m::TargetEntropy::Value(v) => ir::TargetEntropy::Value { value: v.clone() },
-    }
-}
-
 fn transfer(t: &m::Transfer) -> Transfer {
     Transfer {
         weights: t.weights,
@@ -106,16 +99,8 @@ fn length(l: &m::Length) -> LengthSpec {
             at_most,
             loc,
         } => LengthSpec::Until {
-            metric: match metric {
-                m::Metric::Success => ir::Metric::Success,
-                m::Metric::Return => ir::Metric::Return,
-            },
-            cmp: match cmp {
-                m::Cmp::Lt => ir::Cmp::Lt,
-                m::Cmp::Le => ir::Cmp::Le,
-                m::Cmp::Gt => ir::Cmp::Gt,
-                m::Cmp::Ge => ir::Cmp::Ge,
-            },
+            metric: *metric,
+            cmp: *cmp,
             threshold: threshold.clone(),
             window: *window,
             at_most: *at_most,
@@ -186,7 +171,7 @@ pub fn lower(program: &m::Program, file: &str) -> Compilation {
                 tau: p.tau.clone(),
                 gamma: p.gamma.clone(),
                 ent_coef: p.ent_coef.as_ref().map(ent_coef),
-                target_entropy: p.target_entropy.as_ref().map(target_entropy),
+                target_entropy: p.target_entropy.clone(),
                 batch_size: p.batch_size,
                 buffer_size: p.buffer_size,
                 learning_starts: p.learning_starts,
