@@ -119,4 +119,18 @@ fn a_local_sweep_runs_every_job_keeps_going_past_a_failure_and_resumes() {
     assert!(finished(&bad_dir, bad_seed));
     let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(!summary.contains("failed"), "{summary}");
+
+    // `kcacc report` on the sweep directory itself reports its grid points.
+    std::fs::remove_dir_all(out.join("report")).unwrap();
+    let o = kcacc(&["report", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+    assert!(
+        summary.contains("| tiny (reach.episodes=2) | 2 |"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("| tiny (reach.episodes=3) | 2 |"),
+        "{summary}"
+    );
 }

@@ -1,12 +1,15 @@
-//! `kcacc report RUN_DIR... [--out DIR]`: plots and tables from run directories.
+//! `kcacc report RUN_DIR... [--out DIR]`: plots and tables from run directories. A sweep
+//! directory (`kcacc sweep --local` or `--slurm`) stands for its grid points.
 
 use kcac::report::{self, Band, ReportOptions};
+use kcac::sweep::layout::SweepDir;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Run directories written by `kcacc run` (one line per curriculum in the plots).
+    /// Run directories written by `kcacc run` (one line per curriculum in the plots), or
+    /// sweep directories (one line per grid point).
     #[arg(required = true, value_name = "RUN_DIR")]
     pub runs: Vec<PathBuf>,
     /// Where to write the plots and summary.md [default: RUN_DIR/report for one run,
@@ -31,11 +34,47 @@ pub enum BandArg {
     Minmax,
 }
 
+/// The run directories behind the inputs: a sweep directory gives its grid points' views.
+fn run_dirs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut dirs = Vec::new();
+    for input in inputs {
+        let sweep = SweepDir::new(input);
+        if !sweep.manifest_path().is_file() {
+            dirs.push(input.clone());
+            continue;
+        }
+        let manifest = sweep.read_manifest().map_err(|e| e.to_string())?;
+        let points: Vec<PathBuf> = manifest
+            .points
+            .iter()
+            .map(|p| input.join(&p.dir))
+            .filter(|d| d.is_dir())
+            .collect();
+        if points.is_empty() {
+            return Err(format!(
+                "{}: sweep `{}` has no grid point directories yet (run it with `kcacc sweep \
+                 ... --local` or on Slurm first)",
+                input.display(),
+                manifest.sweep
+            ));
+        }
+        dirs.extend(points);
+    }
+    Ok(dirs)
+}
+
 pub fn run(args: Args) -> ExitCode {
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| report::default_out(&args.runs));
+    let runs = match run_dirs(&args.runs) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = ReportOptions {
         out: out.clone(),
         window: args.window,
@@ -45,7 +84,7 @@ pub fn run(args: Args) -> ExitCode {
             BandArg::Minmax => Band::MinMax,
         },
     };
-    match report::report(&args.runs, &opts) {
+    match report::report(&runs, &opts) {
         Ok(r) => {
             println!("{}", r.markdown);
             let names: Vec<String> = r
