@@ -110,6 +110,32 @@ fn a_tiny_curriculum_runs_resumes_and_reports() {
         );
     }
 
+    // A corrupt newest checkpoint is refused with a way out: the one before it, once the
+    // newest is moved aside, resumes to the same episodes.
+    let torn = dir.path().join("torn");
+    let o = run_tiny(&torn, &["--jobs", "1", "--stop-after-steps", "20"]);
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o));
+    let checkpoints = torn.join("seed_0/checkpoints");
+    std::fs::write(checkpoints.join("latest/state.json"), "{\"format\": 1,").unwrap();
+    let o = kcacc(&["run", torn.to_str().unwrap(), "--resume", "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("state.json is corrupt"), "{}", text(&o));
+    assert!(
+        text(&o).contains("help: the checkpoint before it"),
+        "{}",
+        text(&o)
+    );
+    std::fs::rename(checkpoints.join("latest"), checkpoints.join("latest.bad")).unwrap();
+    let o = kcacc(&["run", torn.to_str().unwrap(), "--resume", "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    for seed in [0, 1] {
+        let f = format!("seed_{seed}/episodes.csv");
+        assert_eq!(
+            without_timings(&read_csv(&torn.join(&f))),
+            without_timings(&read_csv(&whole.join(&f)))
+        );
+    }
+
     // The same plan again without --resume is refused; --force starts over.
     let o = run_tiny(&whole, &[]);
     assert_eq!(o.status.code(), Some(2));

@@ -193,7 +193,10 @@ pub fn run(args: Args) -> ExitCode {
             SeedOutcome::NotStarted => format!("seed {seed}: not started"),
             SeedOutcome::Failed(e) => {
                 failed = true;
-                format!("seed {seed}: FAILED: {e}")
+                match previous_checkpoint_hint(e) {
+                    Some(help) => format!("seed {seed}: FAILED: {e}\n  help: {help}"),
+                    None => format!("seed {seed}: FAILED: {e}"),
+                }
             }
         };
         progress.println(&line);
@@ -218,6 +221,25 @@ pub fn run(args: Args) -> ExitCode {
         );
         ExitCode::SUCCESS
     }
+}
+
+/// When the newest checkpoint cannot be used but the one before it is there, how to resume
+/// from that one (kcacc never drops a checkpoint by itself: the user decides).
+fn previous_checkpoint_hint(e: &run::RunError) -> Option<String> {
+    let run::RunError::Resume { dir, .. } = e else {
+        return None;
+    };
+    let (latest, previous) = (dir.join("latest"), dir.join("previous"));
+    if !latest.exists() || !previous.join("state.json").is_file() {
+        return None;
+    }
+    let latest = shell_word(&latest.display().to_string());
+    Some(format!(
+        "the checkpoint before it is in {}; to resume from that one, move the newest aside \
+         (`mv {latest} {latest}.bad`) and run --resume again: the logs are cut back to it and \
+         the episodes after it are trained again, identically",
+        previous.display()
+    ))
 }
 
 /// Quote a path for a shell command line when it needs it.
