@@ -116,6 +116,10 @@ pub struct GenerateArgs {
 
 fn render_failure(f: &CompileFailure) {
     super::diagnostics::emit(f.diagnostics(), super::diagnostics::Format::Human);
+    // A failure without an error diagnostic still says what went wrong.
+    if f.diagnostics().iter().all(|d| !d.is_error()) {
+        eprintln!("error: {f}");
+    }
 }
 
 fn load(path: &Path) -> Result<Loaded, ExitCode> {
@@ -144,7 +148,10 @@ fn is_json(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("json"))
 }
 
-fn plan_source(path: &Path, curriculum: Option<&str>) -> Result<Plan, ExitCode> {
+/// The plan of `path` for the commands that take a `.kcac` file or a plan `.json` (plan
+/// JSON is loaded and validated, a `.kcac` file compiled); failures are rendered here, and
+/// the exit code is 2 for unreadable input, 1 for input with errors.
+pub fn plan_source(path: &Path, curriculum: Option<&str>) -> Result<Plan, ExitCode> {
     match plan::plan_from_path(path, curriculum) {
         Ok(p) => Ok(p),
         Err(PlanSourceError::Compile(f)) => {

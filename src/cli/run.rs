@@ -1,7 +1,7 @@
 //! `kcacc run FILE|PLAN|RUN_DIR`: train a curriculum, every stage and seed, into a run
 //! directory; Ctrl-C checkpoints and stops, `--resume` continues.
 
-use kcac::plan::{plan_from_path, Plan, PlanSourceError};
+use kcac::plan::Plan;
 use kcac::run::backends::{self, SacAgent};
 use kcac::run::{
     self, Agent, AgentError, CheckpointEvery, Progress, RunOptions, SeedOutcome, StopAt, StopFlag,
@@ -88,20 +88,8 @@ fn load_input(args: &Args) -> Result<(Plan, Option<PathBuf>), ExitCode> {
     } else {
         (args.file.clone(), None)
     };
-    match plan_from_path(&path, args.curriculum.as_deref()) {
-        Ok(plan) => Ok((plan, run_dir)),
-        Err(PlanSourceError::Compile(c)) => {
-            super::diagnostics::emit(c.diagnostics(), super::diagnostics::Format::Human);
-            if c.diagnostics().iter().all(|d| !d.is_error()) {
-                eprintln!("error: {c}");
-            }
-            Err(ExitCode::from(if c.is_io() { 2 } else { 1 }))
-        }
-        Err(PlanSourceError::Load(e)) => {
-            eprintln!("error: {e}");
-            Err(ExitCode::from(2))
-        }
-    }
+    let plan = super::plan::plan_source(&path, args.curriculum.as_deref())?;
+    Ok((plan, run_dir))
 }
 
 pub fn run(args: Args) -> ExitCode {
@@ -229,8 +217,8 @@ fn previous_checkpoint_hint(e: &run::RunError) -> Option<String> {
     let run::RunError::Resume { dir, .. } = e else {
         return None;
     };
-    let (latest, previous) = (dir.join("latest"), dir.join("previous"));
-    if !latest.exists() || !previous.join("state.json").is_file() {
+    let (latest, previous) = (run::latest_dir(dir), run::previous_dir(dir));
+    if !latest.exists() || !previous.join(run::STATE_JSON).is_file() {
         return None;
     }
     let latest = shell_word(&latest.display().to_string());

@@ -3,7 +3,6 @@
 
 use clap::ValueEnum;
 use kcac::env::Env;
-use kcac::plan::{Plan, PlanLoadErrorKind, PlanSourceError};
 use kcac::reward::overlap_fraction;
 use kcac::rl::{ActMode, Sac};
 use kcac::run::task_env::TaskEnv;
@@ -11,7 +10,7 @@ use kcac::sim::ScriptedController;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -79,28 +78,8 @@ pub struct Args {
     pub trace: Option<PathBuf>,
 }
 
-/// The plan of `path`: a plan `.json` is loaded and validated, a `.kcac` file compiled
-/// (every task of the file is in the plan, whichever curriculum is chosen).
-fn load_plan(path: &Path, curriculum: Option<&str>) -> Result<Plan, ExitCode> {
-    match kcac::plan::plan_from_path(path, curriculum) {
-        Ok(plan) => Ok(plan),
-        Err(PlanSourceError::Compile(f)) => {
-            super::diagnostics::emit(f.diagnostics(), super::diagnostics::Format::Human);
-            Err(ExitCode::from(if f.is_io() { 2 } else { 1 }))
-        }
-        Err(PlanSourceError::Load(e)) => {
-            eprintln!("error: {e}");
-            Err(ExitCode::from(if e.kind == PlanLoadErrorKind::Io {
-                2
-            } else {
-                1
-            }))
-        }
-    }
-}
-
 pub fn run(args: Args) -> ExitCode {
-    let plan = match load_plan(&args.file, args.curriculum.as_deref()) {
+    let plan = match super::plan::plan_source(&args.file, args.curriculum.as_deref()) {
         Ok(p) => p,
         Err(code) => return code,
     };
@@ -120,6 +99,69 @@ pub fn run(args: Args) -> ExitCode {
     }
 }
 
+/// What chooses the episode's actions.
+enum Actor {
+    Scripted(ScriptedController),
+    /// A stream of its own, so the actions do not depend on how many draws the reset made.
+    Random(ChaCha8Rng),
+    Zero,
+    /// A trained policy's mean action.
+    Learned(Sac),
+}
+
+impl Actor {
+    /// The actor for `policy`, after `env` was reset.
+    fn new(policy: &PolicyArg, env: &TaskEnv, seed: u64) -> Result<Actor, String> {
+        Ok(match policy {
+            PolicyArg::Named(Policy::Scripted) => Actor::Scripted(ScriptedController::new(
+                Default::default(),
+                env.control_dt(),
+            )),
+            PolicyArg::Named(Policy::Random) => {
+                Actor::Random(ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_a11_ac7))
+            }
+            PolicyArg::Named(Policy::Zero) => Actor::Zero,
+            PolicyArg::Weights(path) => {
+                let sac = Sac::from_weights(path, &candle_core::Device::Cpu)
+                    .map_err(|e| format!("cannot use the policy {}: {e}", path.display()))?;
+                if (sac.obs_dim(), sac.act_dim()) != (env.observation_dim(), env.action_dim()) {
+                    return Err(format!(
+                        "the policy {} was trained for {} observations and {} actions, this task has {} and {}",
+                        path.display(),
+                        sac.obs_dim(),
+                        sac.act_dim(),
+                        env.observation_dim(),
+                        env.action_dim()
+                    ));
+                }
+                Actor::Learned(sac)
+            }
+        })
+    }
+
+    fn act(&mut self, env: &TaskEnv, obs: &[f32], action: &mut [f32]) -> Result<(), String> {
+        match self {
+            Actor::Scripted(c) => c.act(env.observables(), action),
+            Actor::Random(rng) => action
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-1.0..=1.0)),
+            Actor::Zero => action.fill(0.0),
+            Actor::Learned(sac) => sac
+                .act(obs, ActMode::Deterministic, action)
+                .map_err(|e| format!("the policy failed: {e}"))?,
+        }
+        Ok(())
+    }
+
+    /// The scripted controller's phase (None for the other actors).
+    fn phase(&self) -> Option<kcac::sim::scripted::Phase> {
+        match self {
+            Actor::Scripted(c) => Some(c.phase()),
+            _ => None,
+        }
+    }
+}
+
 fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
     let mut trace = match &args.trace {
         Some(path) => Some(std::io::BufWriter::new(
@@ -135,45 +177,15 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
     let mut obs = vec![0.0f32; env.observation_dim()];
     let mut action = vec![0.0f32; env.action_dim()];
     env.reset(args.seed, &mut obs).map_err(|e| e.to_string())?;
-    let mut scripted = ScriptedController::new(Default::default(), env.control_dt());
-    let mut learned = match &args.policy {
-        PolicyArg::Weights(path) => {
-            let sac = Sac::from_weights(path, &candle_core::Device::Cpu)
-                .map_err(|e| format!("cannot use the policy {}: {e}", path.display()))?;
-            if (sac.obs_dim(), sac.act_dim()) != (env.observation_dim(), env.action_dim()) {
-                return Err(format!(
-                    "the policy {} was trained for {} observations and {} actions, this task has {} and {}",
-                    path.display(),
-                    sac.obs_dim(),
-                    sac.act_dim(),
-                    env.observation_dim(),
-                    env.action_dim()
-                ));
-            }
-            Some(sac)
-        }
-        PolicyArg::Named(_) => None,
-    };
-    // A stream of its own so the actions do not depend on how many draws the reset made.
-    let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x5eed_0f_a11_ac7);
-    let is_scripted = args.policy == PolicyArg::Named(Policy::Scripted);
+    let mut actor = Actor::new(&args.policy, env, args.seed)?;
     let names: Vec<String> = env.component_names().to_vec();
     let mut sums = vec![0.0; names.len()];
     let mut total = 0.0;
     let mut taken = 0;
     for _ in 0..steps {
-        match (&args.policy, learned.as_mut()) {
-            (_, Some(sac)) => sac
-                .act(&obs, ActMode::Deterministic, &mut action)
-                .map_err(|e| format!("step {}: the policy failed: {e}", taken + 1))?,
-            (PolicyArg::Named(Policy::Scripted), _) => scripted.act(env.observables(), &mut action),
-            (PolicyArg::Named(Policy::Random), _) => action
-                .iter_mut()
-                .for_each(|a| *a = rng.random_range(-1.0..=1.0)),
-            (PolicyArg::Named(Policy::Zero) | PolicyArg::Weights(_), _) => {
-                action.iter_mut().for_each(|a| *a = 0.0)
-            }
-        }
+        actor
+            .act(env, &obs, &mut action)
+            .map_err(|e| format!("step {}: {e}", taken + 1))?;
         let step = env
             .step(&action, &mut obs)
             .map_err(|e| format!("step {}: {e}", taken + 1))?;
@@ -200,7 +212,7 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
                 "joint_positions": o.joint_positions,
                 "block_1": o.blocks[0].position,
                 "block_2": o.blocks[1].position,
-                "phase": if is_scripted { format!("{:?}", scripted.phase()) } else { String::new() },
+                "phase": actor.phase().map(|p| format!("{p:?}")).unwrap_or_default(),
             });
             writeln!(w, "{line}").map_err(|e| format!("writing the trace: {e}"))?;
         }
@@ -242,8 +254,8 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
         p(o.blocks[0].position),
         p(o.blocks[1].position)
     );
-    if is_scripted {
-        println!("scripted phase at the end: {:?}", scripted.phase());
+    if let Some(phase) = actor.phase() {
+        println!("scripted phase at the end: {phase:?}");
     }
     Ok(())
 }

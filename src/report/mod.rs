@@ -341,35 +341,24 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         Band::MinMax => "band: min–max over seeds",
     };
 
-    let fig = Figure {
-        title: format!("Target task {target}: training success"),
-        x_label: format!("episode of the target stage ({band_name})"),
-        y_label: format!("success (moving mean over {smooth_w} episodes)"),
-        curves: runs
-            .iter()
-            .zip(&labels)
-            .map(|(r, l)| target_curve(r, l, smooth_w, opts.band, Metric::Success))
-            .collect(),
-        markers: vec![],
-        unit_y: true,
-    };
-    files.extend(plot::save(&fig, &opts.out, "success")?);
-    plot_names.push("success.png".to_string());
-
-    let fig = Figure {
-        title: format!("Target task {target}: training return"),
-        x_label: format!("episode of the target stage ({band_name})"),
-        y_label: format!("return (moving mean over {smooth_w} episodes)"),
-        curves: runs
-            .iter()
-            .zip(&labels)
-            .map(|(r, l)| target_curve(r, l, smooth_w, opts.band, Metric::Return))
-            .collect(),
-        markers: vec![],
-        unit_y: false,
-    };
-    files.extend(plot::save(&fig, &opts.out, "return")?);
-    plot_names.push("return.png".to_string());
+    // success.png and return.png: the metric's name is the file's name.
+    for metric in [Metric::Success, Metric::Return] {
+        let what = metric.as_str();
+        let fig = Figure {
+            title: format!("Target task {target}: training {what}"),
+            x_label: format!("episode of the target stage ({band_name})"),
+            y_label: format!("{what} (moving mean over {smooth_w} episodes)"),
+            curves: runs
+                .iter()
+                .zip(&labels)
+                .map(|(r, l)| target_curve(r, l, smooth_w, opts.band, metric))
+                .collect(),
+            markers: vec![],
+            unit_y: metric == Metric::Success,
+        };
+        files.extend(plot::save(&fig, &opts.out, what)?);
+        plot_names.push(format!("{what}.png"));
+    }
 
     if runs.iter().any(|r| {
         r.seeds

@@ -82,11 +82,14 @@ pub struct SeedState {
     pub logs: LogLengths,
 }
 
+/// The newest checkpoint of a seed's `checkpoints/` directory.
 pub fn latest_dir(checkpoints: &Path) -> PathBuf {
     checkpoints.join("latest")
 }
 
-fn previous_dir(checkpoints: &Path) -> PathBuf {
+/// The checkpoint before the newest (kept by the rotation; resume falls back to it when
+/// `latest` is missing).
+pub fn previous_dir(checkpoints: &Path) -> PathBuf {
     checkpoints.join("previous")
 }
 

@@ -430,10 +430,7 @@ impl<'a> Worker<'a> {
     fn never_got_going(ctx: &Ctx<'_>, seed: u64) -> bool {
         let cp = checkpoint::latest_dir(&ctx.dir.checkpoints(seed));
         let no_checkpoint = !cp.join(checkpoint::STATE_JSON).exists()
-            && !ctx
-                .dir
-                .checkpoints(seed)
-                .join("previous")
+            && !checkpoint::previous_dir(&ctx.dir.checkpoints(seed))
                 .join(checkpoint::STATE_JSON)
                 .exists();
         let episodes = fs::metadata(ctx.dir.episodes(seed))

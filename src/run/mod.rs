@@ -34,6 +34,7 @@ pub mod task_env;
 mod transition;
 
 pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};
+pub use checkpoint::{latest_dir, previous_dir, STATE_JSON};
 pub use error::RunError;
 pub use executor::{run, CheckpointEvery, RunOptions, RunSummary, SeedOutcome, StopAt};
 pub use layout::{RunDir, EPISODES_CSV, EVALS_CSV, EVENTS_JSONL, PLAN_JSON};

@@ -148,7 +148,7 @@ pub fn combined_report(
     summary: &LocalSummary,
     runner: &dyn JobRunner,
 ) -> Result<Option<PathBuf>, String> {
-    let complete: Vec<&super::id::JobId> = summary
+    let complete: std::collections::HashSet<&super::id::JobId> = summary
         .outcomes
         .iter()
         .filter(|(_, o)| matches!(o, JobOutcome::Skipped | JobOutcome::Completed))
@@ -157,7 +157,7 @@ pub fn combined_report(
     let dirs: Vec<PathBuf> = manifest
         .points
         .iter()
-        .filter(|p| p.jobs.iter().any(|j| complete.contains(&j)))
+        .filter(|p| p.jobs.iter().any(|j| complete.contains(j)))
         .map(|p| dir.root().join(&p.dir))
         .collect();
     let failed = summary.failed();
