@@ -18,6 +18,18 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// Both seeds' episode logs equal, timings aside.
+fn assert_same_episodes(a: &Path, b: &Path) {
+    for seed in [0, 1] {
+        let f = format!("seed_{seed}/episodes.csv");
+        assert_eq!(
+            without_timings(&read_csv(&a.join(&f))),
+            without_timings(&read_csv(&b.join(&f))),
+            "{f}"
+        );
+    }
+}
+
 fn run_tiny(out: &Path, extra: &[&str]) -> Output {
     let tiny = fixture("tiny.kcac");
     let mut args = vec![
@@ -102,13 +114,7 @@ fn a_tiny_curriculum_runs_resumes_and_reports() {
     assert!(text(&o).contains("--resume"), "{}", text(&o));
     let o = kcacc(&["run", parts.to_str().unwrap(), "--resume", "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
-    for seed in [0, 1] {
-        let f = format!("seed_{seed}/episodes.csv");
-        assert_eq!(
-            without_timings(&read_csv(&parts.join(&f))),
-            without_timings(&read_csv(&whole.join(&f)))
-        );
-    }
+    assert_same_episodes(&parts, &whole);
 
     // A corrupt newest checkpoint is refused with a way out: the one before it, once the
     // newest is moved aside, resumes to the same episodes.
@@ -128,13 +134,7 @@ fn a_tiny_curriculum_runs_resumes_and_reports() {
     std::fs::rename(checkpoints.join("latest"), checkpoints.join("latest.bad")).unwrap();
     let o = kcacc(&["run", torn.to_str().unwrap(), "--resume", "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
-    for seed in [0, 1] {
-        let f = format!("seed_{seed}/episodes.csv");
-        assert_eq!(
-            without_timings(&read_csv(&torn.join(&f))),
-            without_timings(&read_csv(&whole.join(&f)))
-        );
-    }
+    assert_same_episodes(&torn, &whole);
 
     // The same plan again without --resume is refused; --force starts over.
     let o = run_tiny(&whole, &[]);
