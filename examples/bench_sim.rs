@@ -165,7 +165,8 @@ fn main() {
         Scene {
             physics_hz: 250,
             skip_frame: 3,
-            control_dt: 0.012
+            control_dt: 0.012,
+            action: Default::default(),
         }
     );
     let mut env = TaskEnv::new(&plan, "stack").expect("the bench's task builds");

@@ -103,6 +103,10 @@ pub const CODES: &[(&str, &str)] = &[
         "the scene has an unknown setting",
     ),
     (
+        "kcac::scene::action",
+        "the scene names an unknown action mode",
+    ),
+    (
         "kcac::value::range",
         "a number is outside its allowed range",
     ),

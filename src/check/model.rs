@@ -82,6 +82,8 @@ pub struct Scene {
     pub physics_hz: u32,
     /// Physics steps per control step (default 3, the benchmark baselines': 83.3 Hz).
     pub skip_frame: u32,
+    /// What the policy's actions command (default: the benchmark's joint positions).
+    pub action: crate::sim::ActionMode,
     /// Where the `scene` block was written; `None` when the defaults apply.
     pub loc: Option<Loc>,
 }
@@ -91,6 +93,7 @@ impl Default for Scene {
         Scene {
             physics_hz: 250,
             skip_frame: 3,
+            action: crate::sim::ActionMode::JointPositions,
             loc: None,
         }
     }

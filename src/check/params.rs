@@ -3,7 +3,8 @@
 use super::checker::{did_you_mean, Checker};
 use super::diagnostic::Label;
 use super::model::{self, EntCoef, TargetEntropy};
-use crate::syntax::ast::{NumLit, ParamValue};
+use crate::sim::ActionMode;
+use crate::syntax::ast::{self, NumLit, ParamValue};
 use crate::syntax::Span;
 
 pub(crate) const PARAM_KEYS: [&str; 11] = [
@@ -20,7 +21,7 @@ pub(crate) const PARAM_KEYS: [&str; 11] = [
     "hidden",
 ];
 
-const SCENE_KEYS: [&str; 2] = ["physics_hz", "skip_frame"];
+const SCENE_KEYS: [&str; 3] = ["physics_hz", "skip_frame", "action"];
 
 /// A whole number in `lo..=hi`, or `None`.
 fn whole(n: &NumLit, lo: f64, hi: f64) -> Option<u64> {
@@ -357,9 +358,9 @@ impl Checker<'_> {
             if !SCENE_KEYS.contains(&key) {
                 let help = match did_you_mean(key, &SCENE_KEYS) {
                     Some(k) => {
-                        format!("did you mean `{k}`? The settings are physics_hz and skip_frame")
+                        format!("did you mean `{k}`? The settings are physics_hz, skip_frame and action")
                     }
-                    None => "the settings are physics_hz and skip_frame".into(),
+                    None => "the settings are physics_hz, skip_frame and action".into(),
                 };
                 self.error(
                     "kcac::scene::unknown_key",
@@ -388,20 +389,67 @@ impl Checker<'_> {
                 continue;
             }
             seen.push((key, s.key.span));
+            let modes: Vec<&str> = ActionMode::ALL.iter().map(|m| m.as_str()).collect();
+            let value = match (&s.value, key) {
+                (ast::SettingValue::Word(w), "action") => {
+                    match ActionMode::from_name(&w.name) {
+                        Some(m) => scene.action = m,
+                        None => {
+                            let list = modes.join(", ");
+                            let help = match did_you_mean(&w.name, &modes) {
+                                Some(k) => format!("did you mean `{k}`? The modes are {list}"),
+                                None => format!("the modes are {list}"),
+                            };
+                            self.error(
+                                "kcac::scene::action",
+                                d.file,
+                                w.span,
+                                format!("unknown action mode `{}`", w.name),
+                                "not an action mode",
+                            )
+                            .help = Some(help);
+                        }
+                    }
+                    continue;
+                }
+                (ast::SettingValue::Number(n), "action") => {
+                    self.error(
+                        "kcac::params::value",
+                        d.file,
+                        n.span,
+                        format!("`action` is a mode name, found the number {}", n.num.text),
+                        "a number",
+                    )
+                    .help = Some(format!("the modes are {}", modes.join(", ")));
+                    continue;
+                }
+                (ast::SettingValue::Word(w), _) => {
+                    self.error(
+                        "kcac::params::value",
+                        d.file,
+                        w.span,
+                        format!("`{key}` is a whole number, found `{}`", w.name),
+                        "not a number",
+                    )
+                    .help = Some(format!("e.g. `{key} {}`", if key == "physics_hz" { 250 } else { 10 }));
+                    continue;
+                }
+                (ast::SettingValue::Number(n), _) => n,
+            };
             let (hi, what) = if key == "physics_hz" {
                 (100_000.0, "in 1..=100000")
             } else {
                 (1000.0, "in 1..=1000")
             };
-            match whole(&s.value, 1.0, hi) {
+            match whole(value, 1.0, hi) {
                 Some(v) if key == "physics_hz" => scene.physics_hz = v as u32,
                 Some(v) => scene.skip_frame = v as u32,
                 None => self.range(
                     d.file,
-                    s.value.span,
+                    value.span,
                     &format!(
                         "`{key}` is a whole number {what}, found {}",
-                        s.value.num.text
+                        value.num.text
                     ),
                 ),
             }

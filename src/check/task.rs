@@ -289,17 +289,18 @@ impl Checker<'_> {
                         continue;
                     }
                     let expr = match self.expr(file, &s.expr) {
-                        Some(l) if l.ty == Type::Scalar => Some(l.expr),
+                        // A condition counts as 1 when it holds and 0 otherwise.
+                        Some(l) if matches!(l.ty, Type::Scalar | Type::Bool) => Some(l.expr),
                         Some(l) => {
                             self.error(
                                 "kcac::type::mismatch",
                                 file,
                                 s.expr.span,
-                                format!("a success metric is a Scalar, found {}", l.ty.name()),
+                                format!("a success metric is a Scalar or a condition, found {}", l.ty.name()),
                                 format!("this is {}", l.ty.name()),
                             )
                             .help = Some(
-                                "e.g. `success = goal2` or `success = overlap(block_2, goal_2)`"
+                                "e.g. `success = goal2` or `success = dist(tips, block_2) < 0.09`"
                                     .into(),
                             );
                             None

@@ -6,7 +6,8 @@ use kcac::env::Env;
 use kcac::reward::overlap_fraction;
 use kcac::rl::{ActMode, Sac};
 use kcac::run::task_env::TaskEnv;
-use kcac::sim::ScriptedController;
+use kcac::sim::scripted::ScriptParams;
+use kcac::sim::{ScriptGoal, ScriptedController};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::io::Write;
@@ -15,12 +16,27 @@ use std::process::ExitCode;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Policy {
-    /// Inverse-kinematics script: grasp block_2, lift it, put it on block_1.
+    /// Inverse-kinematics script doing `--script`'s job (default: grasp block_2, lift it,
+    /// put it on block_1).
     Scripted,
     /// Uniform random actions in [-1, 1] (seeded).
     Random,
-    /// The all-zero action (every joint at the middle of its range).
+    /// The all-zero action (in `joint_positions` mode: every joint at the middle of its
+    /// range; in the delta modes: stay where it is).
     Zero,
+    /// Keep the joint targets of the reset pose: a robot that does nothing.
+    Hold,
+}
+
+/// `--script`: the scripted controller's job.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Script {
+    /// Close a pinch around block_2 and hold it.
+    Grasp,
+    /// Grasp block_2, lift it to goal_2 and hold it there.
+    Lift,
+    /// Grasp, lift, carry block_2 over block_1 and put it down.
+    Stack,
 }
 
 /// `--policy`: a named policy or a trained policy's weights.
@@ -63,10 +79,13 @@ pub struct Args {
     /// For a .kcac file with several curricula: which one (tasks are the same in all).
     #[arg(long, short = 'c')]
     pub curriculum: Option<String>,
-    /// scripted | random | zero, or a trained policy: a stage's weights file
+    /// scripted | random | zero | hold, or a trained policy: a stage's weights file
     /// (`RUN/seed_S/checkpoints/stage_K_TASK/weights.safetensors`) or its directory.
     #[arg(long, default_value = "scripted", value_parser = parse_policy, value_name = "POLICY|PATH")]
     pub policy: PolicyArg,
+    /// The scripted policy's job.
+    #[arg(long, value_enum, default_value = "stack")]
+    pub script: Script,
     /// Control steps to run (default and maximum: the task's episode length).
     #[arg(long)]
     pub steps: Option<u32>,
@@ -102,6 +121,8 @@ pub fn run(args: Args) -> ExitCode {
 /// What chooses the episode's actions.
 enum Actor {
     Scripted(ScriptedController),
+    /// The `joint_positions` action of the reset pose.
+    Hold(Vec<f32>),
     /// A stream of its own, so the actions do not depend on how many draws the reset made.
     Random(ChaCha8Rng),
     Zero,
@@ -111,12 +132,28 @@ enum Actor {
 
 impl Actor {
     /// The actor for `policy`, after `env` was reset.
-    fn new(policy: &PolicyArg, env: &TaskEnv, seed: u64) -> Result<Actor, String> {
+    fn new(policy: &PolicyArg, env: &TaskEnv, args: &Args) -> Result<Actor, String> {
+        let seed = args.seed;
         Ok(match policy {
-            PolicyArg::Named(Policy::Scripted) => Actor::Scripted(ScriptedController::new(
-                Default::default(),
-                env.control_dt(),
-            )),
+            PolicyArg::Named(Policy::Scripted) => {
+                let goal = match args.script {
+                    Script::Grasp => ScriptGoal::Grasp,
+                    Script::Lift => ScriptGoal::Lift,
+                    Script::Stack => ScriptGoal::Stack,
+                };
+                Actor::Scripted(ScriptedController::new(
+                    ScriptParams {
+                        goal,
+                        ..Default::default()
+                    },
+                    env.control_dt(),
+                ))
+            }
+            PolicyArg::Named(Policy::Hold) => {
+                let mut a = vec![0.0; env.action_dim()];
+                kcac::sim::action::joint_position_action(env.world().joint_targets(), &mut a);
+                Actor::Hold(a)
+            }
             PolicyArg::Named(Policy::Random) => {
                 Actor::Random(ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_a11_ac7))
             }
@@ -142,6 +179,7 @@ impl Actor {
     fn act(&mut self, env: &TaskEnv, obs: &[f32], action: &mut [f32]) -> Result<(), String> {
         match self {
             Actor::Scripted(c) => c.act(env.observables(), action),
+            Actor::Hold(a) => action.copy_from_slice(a),
             Actor::Random(rng) => action
                 .iter_mut()
                 .for_each(|a| *a = rng.random_range(-1.0..=1.0)),
@@ -151,6 +189,11 @@ impl Actor {
                 .map_err(|e| format!("the policy failed: {e}"))?,
         }
         Ok(())
+    }
+
+    /// Whether the actions are the benchmark's joint positions whatever the plan's mode.
+    fn commands_joints(&self) -> bool {
+        matches!(self, Actor::Scripted(_) | Actor::Hold(_))
     }
 
     /// The scripted controller's phase (None for the other actors).
@@ -177,7 +220,7 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
     let mut obs = vec![0.0f32; env.observation_dim()];
     let mut action = vec![0.0f32; env.action_dim()];
     env.reset(args.seed, &mut obs).map_err(|e| e.to_string())?;
-    let mut actor = Actor::new(&args.policy, env, args.seed)?;
+    let mut actor = Actor::new(&args.policy, env, args)?;
     let names: Vec<String> = env.component_names().to_vec();
     let mut sums = vec![0.0; names.len()];
     let mut total = 0.0;
@@ -186,9 +229,12 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
         actor
             .act(env, &obs, &mut action)
             .map_err(|e| format!("step {}: {e}", taken + 1))?;
-        let step = env
-            .step(&action, &mut obs)
-            .map_err(|e| format!("step {}: {e}", taken + 1))?;
+        let step = if actor.commands_joints() {
+            env.step_joint_positions(&action, &mut obs)
+        } else {
+            env.step(&action, &mut obs)
+        }
+        .map_err(|e| format!("step {}: {e}", taken + 1))?;
         taken += 1;
         total += step.reward;
         for (s, c) in sums.iter_mut().zip(env.contributions()) {

@@ -12,6 +12,7 @@ use crate::analysis::model::{At, CurriculumSpec, GenerateSpec, ParamsSpec, RuleS
 use crate::analysis::schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 use crate::analysis::similarity::{self, Metric, TaskVectors};
 use crate::num::Num;
+use crate::sim::ActionMode;
 use crate::reward::{Expr, RewardItem};
 
 #[derive(Debug, Clone, PartialEq)]
@@ -69,6 +70,7 @@ pub fn scene(physics_hz: u32, skip_frame: u32) -> Scene {
         physics_hz,
         skip_frame,
         control_dt: f64::from(skip_frame) / f64::from(physics_hz),
+        action: ActionMode::default(),
     }
 }
 

@@ -10,6 +10,7 @@
 
 use crate::num::Num;
 use crate::reward::{Entity, Expr, RewardItem};
+pub use crate::sim::ActionMode;
 use serde::{Deserialize, Serialize};
 
 /// The schema version this build writes and the newest it reads.
@@ -58,6 +59,9 @@ pub struct Scene {
     pub skip_frame: u32,
     /// Seconds per control step = skip_frame / physics_hz.
     pub control_dt: f64,
+    /// What the policy's actions command; absent means the benchmark's `joint_positions`.
+    #[serde(default, skip_serializing_if = "ActionMode::is_default")]
+    pub action: ActionMode,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -127,7 +127,10 @@ pub fn lower(program: &m::Program, file: &str) -> Compilation {
         file: file.to_string(),
         files,
         sha256: sha256_of(program),
-        scene: scene(program.scene.physics_hz, program.scene.skip_frame),
+        scene: ir::Scene {
+            action: program.scene.action,
+            ..scene(program.scene.physics_hz, program.scene.skip_frame)
+        },
         components: program
             .components
             .iter()

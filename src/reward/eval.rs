@@ -257,6 +257,14 @@ impl Expr {
     pub fn eval_scalar(&self, frames: Frames<'_>) -> Result<f64, EvalError> {
         scalar(self.eval(frames)?, "a component")
     }
+
+    /// A success metric's value: a Scalar as it is, a condition as 1 (holds) or 0.
+    pub fn eval_success(&self, frames: Frames<'_>) -> Result<f64, EvalError> {
+        match self.eval(frames)? {
+            Value::Bool(b) => Ok(if b { 1.0 } else { 0.0 }),
+            v => scalar(v, "a success metric"),
+        }
+    }
 }
 
 fn binary_op(op: BinaryOp, l: Value, r: Value) -> Result<Value, EvalError> {

@@ -6,6 +6,7 @@ use crate::plan::{Placement, Plan, Task};
 use crate::reward::{Entity, Expr, Frames, Observables, RewardProgram, Value};
 use crate::sim::layout::{CubePose, Layout, BLOCK_SIZE, IDENTITY};
 use crate::sim::robot::{self, JOINTS};
+use crate::sim::action::{self, ActionMode};
 use crate::sim::{write_observation, SimConfig, World, OBS_DIM};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -30,6 +31,8 @@ pub struct TaskEnv {
     success_value: f64,
     /// The layout of the last reset.
     layout: Layout,
+    /// What the actions of [`Env::step`] command (the plan's scene).
+    action_mode: ActionMode,
 }
 
 fn setup(what: impl Into<String>) -> EnvError {
@@ -141,6 +144,7 @@ impl TaskEnv {
             reward: 0.0,
             success_value: 0.0,
             layout: Layout::default(),
+            action_mode: scene.action,
         };
         // Catch a bad scene or a malformed reward now rather than mid-training: lay the scene
         // out without jitter and evaluate the reward and success once.
@@ -155,7 +159,7 @@ impl TaskEnv {
             .eval(frames, &mut env.contributions)
             .map_err(|e| setup(format!("task `{task}`: {e}")))?;
         env.success
-            .eval_scalar(frames)
+            .eval_success(frames)
             .map_err(|e| setup(format!("task `{task}` success: {e}")))?;
         env.contributions.iter_mut().for_each(|c| *c = 0.0);
         Ok(env)
@@ -286,6 +290,88 @@ impl TaskEnv {
         &mut self.world
     }
 
+    /// What the actions of [`Env::step`] command.
+    pub fn action_mode(&self) -> ActionMode {
+        self.action_mode
+    }
+
+    /// One step with an action in the benchmark's `joint_positions` mode, whatever the
+    /// plan's action mode (the scripted and hold policies command joint targets).
+    pub fn step_joint_positions(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+        self.step_in(ActionMode::JointPositions, action, obs)
+    }
+
+    fn step_in(&mut self, mode: ActionMode, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+        if !self.running {
+            return Err(EnvError::NotRunning);
+        }
+        validate_action(action, JOINTS)?;
+        if obs.len() != OBS_DIM {
+            return Err(setup(format!(
+                "observation buffer holds {} values, the environment writes {OBS_DIM}",
+                obs.len()
+            )));
+        }
+        let stepped = if mode == ActionMode::JointPositions {
+            self.world.step(action)
+        } else {
+            let targets = action::joint_targets(
+                mode,
+                action,
+                &self.now.joint_positions,
+                &self.now.tips,
+                self.control_dt(),
+            );
+            self.world.step_to_targets(&targets)
+        };
+        if let Err(e) = stepped {
+            return Err(self.fail(e));
+        }
+        self.prev = self.now;
+        self.world.observe(&mut self.now);
+        // The benchmark's "previous" values start at the reset state, so the first step's
+        // deltas measure what the first action did.
+        let frames = Frames {
+            now: &self.now,
+            prev: Some(&self.prev),
+            init: &self.init,
+        };
+        let reward = match self.program.eval(frames, &mut self.contributions) {
+            Ok(r) => r,
+            Err(e) => {
+                return Err(self.fail(EnvError::Diverged {
+                    what: e.to_string(),
+                }))
+            }
+        };
+        let success = match self.success.eval_success(frames) {
+            Ok(s) if s.is_finite() => s,
+            Ok(_) => {
+                return Err(self.fail(EnvError::Diverged {
+                    what: "the success metric is not finite".into(),
+                }))
+            }
+            Err(e) => {
+                return Err(self.fail(EnvError::Diverged {
+                    what: e.to_string(),
+                }))
+            }
+        };
+        self.reward = reward;
+        self.success_value = success;
+        self.steps += 1;
+        write_observation(&self.now, self.episode_seconds, obs);
+        let truncated = self.steps >= self.episode_steps;
+        if truncated {
+            self.running = false;
+        }
+        Ok(Step {
+            reward,
+            terminated: false,
+            truncated,
+        })
+    }
+
     fn fail(&mut self, e: EnvError) -> EnvError {
         self.running = false;
         e
@@ -324,68 +410,13 @@ impl Env for TaskEnv {
             prev: None,
             init: &self.init,
         };
-        self.success_value = self.success.eval_scalar(frames).unwrap_or(0.0);
+        self.success_value = self.success.eval_success(frames).unwrap_or(0.0);
         write_observation(&self.now, self.episode_seconds, obs);
         self.running = true;
         Ok(())
     }
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
-        if !self.running {
-            return Err(EnvError::NotRunning);
-        }
-        validate_action(action, JOINTS)?;
-        if obs.len() != OBS_DIM {
-            return Err(setup(format!(
-                "observation buffer holds {} values, the environment writes {OBS_DIM}",
-                obs.len()
-            )));
-        }
-        if let Err(e) = self.world.step(action) {
-            return Err(self.fail(e));
-        }
-        self.prev = self.now;
-        self.world.observe(&mut self.now);
-        // The benchmark's "previous" values start at the reset state, so the first step's
-        // deltas measure what the first action did.
-        let frames = Frames {
-            now: &self.now,
-            prev: Some(&self.prev),
-            init: &self.init,
-        };
-        let reward = match self.program.eval(frames, &mut self.contributions) {
-            Ok(r) => r,
-            Err(e) => {
-                return Err(self.fail(EnvError::Diverged {
-                    what: e.to_string(),
-                }))
-            }
-        };
-        let success = match self.success.eval_scalar(frames) {
-            Ok(s) if s.is_finite() => s,
-            Ok(_) => {
-                return Err(self.fail(EnvError::Diverged {
-                    what: "the success metric is not finite".into(),
-                }))
-            }
-            Err(e) => {
-                return Err(self.fail(EnvError::Diverged {
-                    what: e.to_string(),
-                }))
-            }
-        };
-        self.reward = reward;
-        self.success_value = success;
-        self.steps += 1;
-        write_observation(&self.now, self.episode_seconds, obs);
-        let truncated = self.steps >= self.episode_steps;
-        if truncated {
-            self.running = false;
-        }
-        Ok(Step {
-            reward,
-            terminated: false,
-            truncated,
-        })
+        self.step_in(self.action_mode, action, obs)
     }
 }

@@ -1,4 +1,5 @@
-//! A scripted controller that picks block_2 up and stacks it on block_1.
+//! A scripted controller that grasps block_2, lifts it, or stacks it on block_1
+//! ([`ScriptGoal`]).
 //!
 //! It reads the same [`Observables`] a reward does, plans fingertip positions in Cartesian
 //! space and turns them into joint targets with the fingertip inverse kinematics of
@@ -39,9 +40,36 @@ pub enum Phase {
     Stuck,
 }
 
+/// Which job the script does: each shipped task's job, so that its success metric can be
+/// tested against a controller that does that job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ScriptGoal {
+    /// Close the pinch around block_2 where it lies and hold it there.
+    Grasp,
+    /// Grasp block_2, lift it to goal_2's position and hold it there.
+    Lift,
+    /// Grasp block_2, carry it over block_1, put it down on it and let go.
+    #[default]
+    Stack,
+}
+
+impl ScriptGoal {
+    pub const ALL: [ScriptGoal; 3] = [ScriptGoal::Grasp, ScriptGoal::Lift, ScriptGoal::Stack];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ScriptGoal::Grasp => "grasp",
+            ScriptGoal::Lift => "lift",
+            ScriptGoal::Stack => "stack",
+        }
+    }
+}
+
 /// Distances and speeds of the script (m, m/s, s).
 #[derive(Debug, Clone, Copy)]
 pub struct ScriptParams {
+    /// The job (default: stack).
+    pub goal: ScriptGoal,
     /// Gap between a fingertip's surface and the block face before closing.
     pub open_gap: f64,
     /// How far inside the face the closed fingertips are commanded (sets the squeeze
@@ -65,6 +93,7 @@ pub struct ScriptParams {
 impl Default for ScriptParams {
     fn default() -> Self {
         ScriptParams {
+            goal: ScriptGoal::Stack,
             open_gap: 0.02,
             squeeze_depth: 0.012,
             pair_spread: 0.022,
@@ -114,6 +143,8 @@ pub struct ScriptedController {
     /// Height of block_1's centre when the grasp was planned (block_1 rises with a bad
     /// grasp; the carry height must not follow it).
     base_z: f64,
+    /// With [`ScriptGoal::Lift`]: the block has reached goal_2 once in this attempt.
+    lifted: bool,
     started: bool,
 }
 
@@ -207,6 +238,7 @@ impl ScriptedController {
             q_seed: [0.0; JOINTS],
             roll_offset: [0.0; FINGERS],
             base_z: BLOCK_SIZE / 2.0,
+            lifted: false,
             started: false,
         }
     }
@@ -340,11 +372,32 @@ impl ScriptedController {
             }
             Phase::Squeeze => {
                 if self.reached() && self.phase_time > p.squeeze_dwell + 0.2 {
+                    if p.goal == ScriptGoal::Grasp {
+                        // Done: hold the closed pinch (the goal stays where it is).
+                        self.enter(Phase::Hold);
+                        return p.carry_speed * 0.5;
+                    }
                     self.enter(Phase::Lift);
                     self.bias = [0.0; 3];
                     self.roll_offset = [0.0; FINGERS];
                 }
                 p.carry_speed * 0.5
+            }
+            Phase::Lift if p.goal == ScriptGoal::Lift => {
+                // Lift to goal_2 and hold it there; the integrator (vertical too: nothing
+                // supports the block) takes out the sag of the pinch.
+                let target = o.goals[1].position;
+                self.follow(o, target, true);
+                let err = dist(block, target);
+                if err < 0.01 {
+                    self.lifted = true;
+                }
+                let err_z = target[2] - block[2];
+                self.bias[2] = (self.bias[2] + 0.03 * err_z).clamp(-0.02, 0.02);
+                if (!self.lifted && self.phase_time > 4.0) || block[2] < 0.02 {
+                    self.retry(o);
+                }
+                p.carry_speed
             }
             Phase::Lift => {
                 let target = [self.centre[0], self.centre[1], carry_z];
@@ -430,6 +483,7 @@ impl ScriptedController {
 
     fn retry(&mut self, o: &Observables) {
         self.attempts += 1;
+        self.lifted = false;
         if self.attempts >= self.params.attempts {
             self.enter(Phase::Stuck);
             return;

@@ -91,8 +91,24 @@ pub struct Scene {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setting {
     pub key: Ident,
-    pub value: NumLit,
+    pub value: SettingValue,
     pub span: Span,
+}
+
+/// A scene setting's value: a number (`skip_frame 10`) or a word (`action tip_deltas`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SettingValue {
+    Number(NumLit),
+    Word(Ident),
+}
+
+impl SettingValue {
+    pub fn span(&self) -> Span {
+        match self {
+            SettingValue::Number(n) => n.span,
+            SettingValue::Word(w) => w.span,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]

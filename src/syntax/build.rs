@@ -387,7 +387,12 @@ impl<'t> Builder<'t> {
                 let span = span_of(&s);
                 let mut kv = s.into_inner();
                 let key = ident(kv.next().expect("setting key"));
-                let value = self.num(&kv.next().expect("setting value"));
+                let v = kv.next().expect("setting value");
+                let value = if v.as_rule() == Rule::ident {
+                    SettingValue::Word(ident(v))
+                } else {
+                    SettingValue::Number(self.num(&v))
+                };
                 Setting { key, value, span }
             })
             .collect();

@@ -54,7 +54,8 @@ fn show(e: &Expr) -> String {
 #[test]
 fn the_paper_file_parses() {
     let f = parse_ok(include_str!("../../curricula/paper.kcac"));
-    assert_eq!(f.items.len(), 10 + 4 + 3 + 1);
+    // 11 components, 6 tasks, 3 params sets, 1 rules.
+    assert_eq!(f.items.len(), 11 + 6 + 3 + 1);
     assert_eq!(f.items[0].doc.as_deref().unwrap().lines().count(), 2);
 }
 

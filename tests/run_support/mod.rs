@@ -107,6 +107,7 @@ pub fn three_stage_plan(steps: u32) -> Plan {
             physics_hz: 250,
             skip_frame: 3,
             control_dt: 0.012,
+            action: Default::default(),
         },
         basis: vec!["approach".into(), "bonus".into()],
         components: vec![component("approach"), component("bonus")],

@@ -163,6 +163,7 @@ pub fn plan_with(tasks: Vec<Task>) -> Plan {
             physics_hz: 250,
             skip_frame: 3,
             control_dt: 0.012,
+            action: Default::default(),
         },
         basis: components().into_iter().map(|c| c.name).collect(),
         components: components(),

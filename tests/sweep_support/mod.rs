@@ -80,6 +80,7 @@ pub fn plan(stages: Vec<Stage>, seeds: Vec<u64>) -> Plan {
             physics_hz: 250,
             skip_frame: 3,
             control_dt: 0.012,
+            action: Default::default(),
         },
         basis: vec!["c".into()],
         components: vec![Component {
