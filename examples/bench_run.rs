@@ -174,7 +174,7 @@ fn main() {
             env_t += t.elapsed().as_secs_f64();
             let t = Instant::now();
             agent
-                .observe(&obs, &action, s.reward, &next, s.terminated)
+                .observe(&obs, &action, s.reward, &next, s.terminated, s.truncated)
                 .unwrap();
             learn_t += t.elapsed().as_secs_f64();
             std::mem::swap(&mut obs, &mut next);

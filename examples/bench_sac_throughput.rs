@@ -108,7 +108,7 @@ fn bench(obs: usize, batch: usize, updates: usize, kernels: Kernels) -> (f64, f6
         o.iter_mut().for_each(|v| *v = next());
         o2.iter_mut().for_each(|v| *v = next());
         a.iter_mut().for_each(|v| *v = next());
-        sac.observe(&o, &a, 0.0, &o2, false).unwrap();
+        sac.observe(&o, &a, 0.0, &o2, false, false).unwrap();
     }
     for _ in 0..20 {
         sac.update().unwrap();

@@ -167,6 +167,7 @@ fn main() {
             skip_frame: 3,
             control_dt: 0.012,
             action: Default::default(),
+            action_rate: None,
         }
     );
     let mut env = TaskEnv::new(&plan, "stack").expect("the bench's task builds");

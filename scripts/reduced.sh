@@ -24,7 +24,11 @@ for g in "${groups[@]}"; do
         arm lever_joint_positions.kcac lever_reach_joint_positions
         arm lever_joint_deltas.kcac lever_reach_joint_deltas
         arm lever_83hz.kcac lever_reach_83hz
-        arm reduced.kcac lever_reach_half_updates ;;
+        arm reduced.kcac lever_reach_half_updates
+        arm lever_slow_tips.kcac lever_reach_slow_tips
+        arm lever_slow_tips.kcac lever_grasp_slow_tips
+        arm reduced.kcac lever_reach_nstep
+        arm reduced.kcac lever_grasp_nstep ;;
     a)
         arm reduced.kcac a_stack_eq3
         arm reduced.kcac a_stack_eq1 ;;

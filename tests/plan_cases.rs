@@ -173,7 +173,7 @@ fn the_paper_tasks_compile_as_the_benchmark_runs_them() {
     assert!(p.stages.is_empty());
     assert_eq!(p.curriculum, "");
     let names: Vec<&str> = p.tasks.iter().map(|t| t.name.as_str()).collect();
-    assert_eq!(names, ["grasp", "pick", "stack", "stack_gated"]);
+    assert_eq!(names, ["reach", "grasp", "lift", "pick", "stack", "stack_gated"]);
     assert_eq!(
         &p.basis[..8],
         ["end", "move", "vert", "goal1", "goal2", "dist", "hori", "vel"]
@@ -184,7 +184,7 @@ fn the_paper_tasks_compile_as_the_benchmark_runs_them() {
     assert_eq!(presence("stack"), [1, 0, 1, 1, 1, 0, 1, 1]);
     let m = &p.similarity.matrix;
     assert_eq!(
-        format!("{:.3} {:.3} {:.3}", m[0][2], m[0][1], m[1][2]),
+        format!("{:.3} {:.3} {:.3}", m[1][4], m[1][3], m[3][4]),
         "0.408 0.500 0.816"
     );
     for t in &p.tasks {

@@ -161,7 +161,9 @@ fn similarity_json_has_the_documented_shape() {
     ]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     // grasp ∩ pick = {end, goal1}, grasp ∪ pick = 6 components.
-    assert_eq!(v["matrix"][0][1].as_f64().unwrap(), 2.0 / 6.0);
+    assert_eq!(v["tasks"][1], "grasp");
+    assert_eq!(v["tasks"][3], "pick");
+    assert_eq!(v["matrix"][1][3].as_f64().unwrap(), 2.0 / 6.0);
 }
 
 #[test]

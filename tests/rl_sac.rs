@@ -86,7 +86,7 @@ fn train(sac: &mut Sac, env: &mut dyn Env, steps: usize, episode_seed: &mut u64)
     for _ in 0..steps {
         sac.act(&obs, ActMode::Explore, &mut act).unwrap();
         let st = env.step(&act, &mut next).unwrap();
-        sac.observe(&obs, &act, st.reward as f32, &next, st.terminated)
+        sac.observe(&obs, &act, st.reward as f32, &next, st.terminated, st.truncated)
             .unwrap();
         if st.terminated || st.truncated {
             *episode_seed += 1;
@@ -129,7 +129,7 @@ fn actions_have_the_right_shape_and_range() {
     }
     // after learning_starts the explore action is a policy sample, still in range
     for _ in 0..60 {
-        sac.observe(&obs, &act, 0.0, &obs, false).unwrap();
+        sac.observe(&obs, &act, 0.0, &obs, false, false).unwrap();
     }
     sac.act(&obs, ActMode::Explore, &mut act).unwrap();
     assert!(act.iter().all(|a| (-1.0..=1.0).contains(a)));
@@ -152,14 +152,14 @@ fn bad_inputs_are_errors_not_panics() {
         Err(RlError::Length { .. })
     ));
     assert!(matches!(
-        sac.observe(&[0.0, f32::NAN, 0.0, 0.0], &act, 0.0, &[0.0; 4], false),
+        sac.observe(&[0.0, f32::NAN, 0.0, 0.0], &act, 0.0, &[0.0; 4], false, false),
         Err(RlError::NonFinite {
             what: "observation",
             index: 1
         })
     ));
     assert!(matches!(
-        sac.observe(&[0.0; 4], &act, f32::INFINITY, &[0.0; 4], false),
+        sac.observe(&[0.0; 4], &act, f32::INFINITY, &[0.0; 4], false, false),
         Err(RlError::NonFinite { .. })
     ));
     let bad = SacConfig {
@@ -398,7 +398,7 @@ fn checkpoint_resume_continues_bit_identically() {
         for _ in 0..100 {
             sac.act(&obs, ActMode::Explore, &mut act).unwrap();
             let st = env.step(&act, &mut next).unwrap();
-            sac.observe(&obs, &act, st.reward as f32, &next, st.terminated)
+            sac.observe(&obs, &act, st.reward as f32, &next, st.terminated, st.truncated)
                 .unwrap();
             trace.push(act[0]);
             obs = next;

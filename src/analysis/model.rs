@@ -128,6 +128,7 @@ pub struct ParamsSpec {
     pub train_freq: Option<u32>,
     pub gradient_steps: Option<u32>,
     pub hidden: Option<Vec<u32>>,
+    pub n_step: Option<u32>,
 }
 
 fn num(text: &str) -> Num {
@@ -151,6 +152,7 @@ pub fn builtin_default() -> Params {
         train_freq: 1,
         gradient_steps: 1,
         hidden: vec![256, 256],
+        n_step: 1,
     }
 }
 
@@ -184,6 +186,9 @@ impl ParamsSpec {
             train_freq: pick!(train_freq),
             gradient_steps: pick!(gradient_steps),
             hidden: pick!(hidden),
+            // An optional lever: not listed as filled when absent (plans without it stay
+            // as they were).
+            n_step: self.n_step.unwrap_or(d.n_step),
         };
         (params, filled)
     }

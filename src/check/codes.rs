@@ -107,6 +107,10 @@ pub const CODES: &[(&str, &str)] = &[
         "the scene names an unknown action mode",
     ),
     (
+        "kcac::scene::action_rate",
+        "the scene gives a rate to an action mode that has none",
+    ),
+    (
         "kcac::value::range",
         "a number is outside its allowed range",
     ),

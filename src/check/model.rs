@@ -84,6 +84,8 @@ pub struct Scene {
     pub skip_frame: u32,
     /// What the policy's actions command (default: the benchmark's joint positions).
     pub action: crate::sim::ActionMode,
+    /// `action_rate` as written (a delta mode's largest change per second).
+    pub action_rate: Option<Num>,
     /// Where the `scene` block was written; `None` when the defaults apply.
     pub loc: Option<Loc>,
 }
@@ -94,12 +96,22 @@ impl Default for Scene {
             physics_hz: 250,
             skip_frame: 3,
             action: crate::sim::ActionMode::JointPositions,
+            action_rate: None,
             loc: None,
         }
     }
 }
 
 impl Scene {
+    /// The delta mode's rate, written or its default; `None` for the absolute modes.
+    pub fn action_rate(&self) -> Option<Num> {
+        let default = self.action.default_rate()?;
+        Some(self.action_rate.clone().unwrap_or_else(|| Num {
+            value: default,
+            text: default.to_string(),
+        }))
+    }
+
     /// Seconds per control step.
     pub fn control_dt(&self) -> f64 {
         self.skip_frame as f64 / self.physics_hz as f64
@@ -273,6 +285,7 @@ pub struct ParamSet {
     pub train_freq: Option<u32>,
     pub gradient_steps: Option<u32>,
     pub hidden: Option<Vec<u32>>,
+    pub n_step: Option<u32>,
     /// Each written key with where it was written, in source order.
     pub keys: Vec<(String, Loc)>,
     pub loc: Loc,

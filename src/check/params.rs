@@ -7,7 +7,7 @@ use crate::sim::ActionMode;
 use crate::syntax::ast::{self, NumLit, ParamValue};
 use crate::syntax::Span;
 
-pub(crate) const PARAM_KEYS: [&str; 11] = [
+pub(crate) const PARAM_KEYS: [&str; 12] = [
     "learning_rate",
     "tau",
     "gamma",
@@ -19,9 +19,10 @@ pub(crate) const PARAM_KEYS: [&str; 11] = [
     "train_freq",
     "gradient_steps",
     "hidden",
+    "n_step",
 ];
 
-const SCENE_KEYS: [&str; 3] = ["physics_hz", "skip_frame", "action"];
+const SCENE_KEYS: [&str; 4] = ["physics_hz", "skip_frame", "action", "action_rate"];
 
 /// A whole number in `lo..=hi`, or `None`.
 fn whole(n: &NumLit, lo: f64, hi: f64) -> Option<u64> {
@@ -131,6 +132,7 @@ impl Checker<'_> {
                 train_freq: None,
                 gradient_steps: None,
                 hidden: None,
+                n_step: None,
                 keys: Vec::new(),
                 loc: self.loc(file, d.node.name.span),
             };
@@ -263,6 +265,13 @@ impl Checker<'_> {
                     "learning_starts" => set.learning_starts = self.count_from(file, key, v, 0),
                     "train_freq" => set.train_freq = self.count_from(file, key, v, 1),
                     "gradient_steps" => set.gradient_steps = self.count_from(file, key, v, 1),
+                    "n_step" => {
+                        set.n_step = self.count_from(file, key, v, 1);
+                        if set.n_step.is_some_and(|n| n > 1000) {
+                            self.range(file, v.span(), "`n_step` must lie in 1..=1000");
+                            set.n_step = None;
+                        }
+                    }
                     _ => {
                         set.hidden = match v {
                             ParamValue::List { items, span } => {
@@ -353,14 +362,15 @@ impl Checker<'_> {
         };
         scene.loc = Some(self.loc(d.file, d.node.keyword));
         let mut seen: Vec<(&str, Span)> = Vec::new();
+        let mut rate_at: Option<Span> = None;
         for s in &d.node.settings {
             let key = s.key.name.as_str();
             if !SCENE_KEYS.contains(&key) {
                 let help = match did_you_mean(key, &SCENE_KEYS) {
                     Some(k) => {
-                        format!("did you mean `{k}`? The settings are physics_hz, skip_frame and action")
+                        format!("did you mean `{k}`? The settings are physics_hz, skip_frame, action and action_rate")
                     }
-                    None => "the settings are physics_hz, skip_frame and action".into(),
+                    None => "the settings are physics_hz, skip_frame, action and action_rate".into(),
                 };
                 self.error(
                     "kcac::scene::unknown_key",
@@ -434,6 +444,19 @@ impl Checker<'_> {
                     .help = Some(format!("e.g. `{key} {}`", if key == "physics_hz" { 250 } else { 10 }));
                     continue;
                 }
+                (ast::SettingValue::Number(n), "action_rate") => {
+                    if n.num.value > 0.0 && n.num.value <= 100.0 {
+                        scene.action_rate = Some(n.num.clone());
+                        rate_at = Some(n.span);
+                    } else {
+                        self.range(
+                            d.file,
+                            n.span,
+                            &format!("`action_rate` is a number in (0, 100], found {}", n.num.text),
+                        );
+                    }
+                    continue;
+                }
                 (ast::SettingValue::Number(n), _) => n,
             };
             let (hi, what) = if key == "physics_hz" {
@@ -453,6 +476,23 @@ impl Checker<'_> {
                     ),
                 ),
             }
+        }
+        if let (Some(span), false) = (rate_at, scene.action.is_delta()) {
+            self.error(
+                "kcac::scene::action_rate",
+                d.file,
+                span,
+                format!(
+                    "`action_rate` has no meaning with `action {}`",
+                    scene.action.as_str()
+                ),
+                "a rate for an absolute mode",
+            )
+            .help = Some(
+                "a rate bounds a delta mode's change per second: use `action joint_deltas` \
+                 (rad/s) or `action tip_deltas` (m/s), or remove it"
+                    .into(),
+            );
         }
         scene
     }

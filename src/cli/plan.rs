@@ -441,6 +441,9 @@ pub fn explain(plan: &Plan) -> String {
             p.gradient_steps,
             hidden.join(", ")
         );
+        if p.n_step != 1 {
+            let _ = writeln!(s, "          n_step {}", p.n_step);
+        }
         if i > 0 {
             let _ = writeln!(s, "  transfer {}", fmt_transfer(&st.transfer));
         }

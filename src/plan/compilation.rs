@@ -71,6 +71,7 @@ pub fn scene(physics_hz: u32, skip_frame: u32) -> Scene {
         skip_frame,
         control_dt: f64::from(skip_frame) / f64::from(physics_hz),
         action: ActionMode::default(),
+        action_rate: None,
     }
 }
 

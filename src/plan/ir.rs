@@ -62,6 +62,10 @@ pub struct Scene {
     /// What the policy's actions command; absent means the benchmark's `joint_positions`.
     #[serde(default, skip_serializing_if = "ActionMode::is_default")]
     pub action: ActionMode,
+    /// A delta mode's largest change per second (rad/s for `joint_deltas`, m/s for
+    /// `tip_deltas`), resolved; absent for the absolute modes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action_rate: Option<Num>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -226,6 +230,17 @@ pub struct Params {
     pub gradient_steps: u32,
     /// Hidden layer widths of the actor and of each critic.
     pub hidden: Vec<u32>,
+    /// Steps summed into each stored transition (n-step returns); absent means 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub n_step: u32,
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(n: &u32) -> bool {
+    *n == 1
 }
 
 /// (`Deserialize`: by hand in `plan::tagged`, keeping written numbers.)

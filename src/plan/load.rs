@@ -271,6 +271,21 @@ impl Validator {
             }
         }
 
+        match (&scene.action_rate, scene.action.is_delta()) {
+            (Some(r), true) if !(r.value > 0.0 && r.value.is_finite()) => self.bad(
+                root.key("scene").key("action_rate"),
+                format!("action_rate {} is not a positive number", r.text),
+            ),
+            (Some(_), false) => self.bad(
+                root.key("scene").key("action_rate"),
+                format!(
+                    "action_rate has no meaning with action {}",
+                    scene.action.as_str()
+                ),
+            ),
+            _ => {}
+        }
+
         // Basis and components.
         let mut seen = HashSet::new();
         for (i, name) in plan.basis.iter().enumerate() {
@@ -659,6 +674,7 @@ impl Validator {
             ("batch_size", prm.batch_size),
             ("train_freq", prm.train_freq),
             ("gradient_steps", prm.gradient_steps),
+            ("n_step", prm.n_step),
         ] {
             if v == 0 {
                 self.bad(p.key(key), format!("{key} must be at least 1"));

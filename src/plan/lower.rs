@@ -129,6 +129,7 @@ pub fn lower(program: &m::Program, file: &str) -> Compilation {
         sha256: sha256_of(program),
         scene: ir::Scene {
             action: program.scene.action,
+            action_rate: program.scene.action_rate(),
             ..scene(program.scene.physics_hz, program.scene.skip_frame)
         },
         components: program
@@ -181,6 +182,7 @@ pub fn lower(program: &m::Program, file: &str) -> Compilation {
                 train_freq: p.train_freq,
                 gradient_steps: p.gradient_steps,
                 hidden: p.hidden.clone(),
+                n_step: p.n_step,
             })
             .collect(),
         rules: program

@@ -209,6 +209,9 @@ struct Meta {
     buffer_capacity: usize,
     buffer_len: usize,
     buffer_pos: usize,
+    /// Steps of the episode in progress not yet stored (n-step returns; 0 without).
+    #[serde(default)]
+    pending_len: usize,
 }
 
 impl Sac {
@@ -369,6 +372,13 @@ impl Sac {
             "buffer.done".into(),
             F32View::borrowed(vec![n], &b.done[..n]),
         ));
+        let p = &self.pending;
+        if !p.is_empty() {
+            let m = p.len();
+            tensors.push(("pending.obs".into(), F32View::borrowed(vec![m, o], &p.obs)));
+            tensors.push(("pending.act".into(), F32View::borrowed(vec![m, a], &p.act)));
+            tensors.push(("pending.reward".into(), F32View::borrowed(vec![m], &p.reward)));
+        }
         save_tensors(
             &dir.join(CHECKPOINT_TENSORS),
             tensors,
@@ -395,6 +405,7 @@ impl Sac {
             buffer_capacity: b.capacity,
             buffer_len: b.len,
             buffer_pos: b.pos,
+            pending_len: p.len(),
         };
         let json = serde_json::to_vec_pretty(&meta).map_err(|e| io_err(dir, e))?;
         write_atomic(&dir.join(CHECKPOINT_META), &json)
@@ -481,6 +492,12 @@ impl Sac {
         buf.len = n;
         buf.pos = meta.buffer_pos;
         fresh.buffer = buf;
+        let m = meta.pending_len;
+        if m > 0 {
+            fresh.pending.obs = loaded.get("pending.obs", &[m, o])?;
+            fresh.pending.act = loaded.get("pending.act", &[m, a])?;
+            fresh.pending.reward = loaded.get("pending.reward", &[m])?;
+        }
 
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::from_seed(meta.rng_seed);
         rng.set_stream(meta.rng_stream);

@@ -44,6 +44,13 @@ pub struct SacConfig {
     pub train_freq: usize,
     pub gradient_steps: usize,
     pub hidden: Vec<usize>,
+    /// Steps summed into each stored transition's return (n-step returns; 1 = SB3's SAC).
+    #[serde(default = "one")]
+    pub n_step: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for SacConfig {
@@ -61,6 +68,7 @@ impl Default for SacConfig {
             train_freq: 1,
             gradient_steps: 1,
             hidden: vec![256, 256],
+            n_step: 1,
         }
     }
 }

@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use super::buffer::ReplayBuffer;
+use super::buffer::{PendingSteps, ReplayBuffer};
 use super::error::{Result, RlError};
 use super::kernels::{self, Kernels};
 use super::nets::{MlpShape, ParamGroup};
@@ -137,6 +137,8 @@ pub struct Sac {
     /// `[1]`: the α of the current update.
     pub(crate) alpha: Tensor,
     pub(crate) buffer: ReplayBuffer,
+    /// With `n_step` > 1: the episode's latest steps, not yet in the buffer.
+    pub(crate) pending: PendingSteps,
     pub(crate) rng: ChaCha8Rng,
     pub(crate) env_steps: u64,
     pub(crate) stage_steps: u64,
@@ -181,6 +183,9 @@ pub(crate) fn validate_config(c: &SacConfig) -> Result<()> {
         if v == 0 {
             return bad(format!("{name} must be at least 1"));
         }
+    }
+    if !(1..=1000).contains(&c.n_step) {
+        return bad(format!("n_step must lie in 1..=1000, got {}", c.n_step));
     }
     if c.hidden.contains(&0) {
         return bad(format!(
@@ -340,6 +345,7 @@ impl Sac {
             log_alpha,
             alpha,
             buffer: ReplayBuffer::new(obs_dim, act_dim, config.buffer_size),
+            pending: PendingSteps::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
             env_steps: 0,
             stage_steps: 0,
@@ -450,7 +456,8 @@ impl Sac {
     }
 
     /// Store a transition; every `train_freq` steps past `learning_starts` (in this stage)
-    /// run `gradient_steps` updates.
+    /// run `gradient_steps` updates. `truncated` (the episode ended without terminating)
+    /// matters with `n_step` > 1: an n-step return never reaches into the next episode.
     pub fn observe(
         &mut self,
         obs: &[f32],
@@ -458,6 +465,7 @@ impl Sac {
         reward: f32,
         next_obs: &[f32],
         terminated: bool,
+        truncated: bool,
     ) -> Result<UpdateInfo> {
         check_len("observation", obs, self.obs_dim)?;
         check_len("action", action, self.act_dim)?;
@@ -468,7 +476,21 @@ impl Sac {
                 index: 0,
             });
         }
-        self.buffer.push(obs, action, reward, next_obs, terminated);
+        if self.config.n_step <= 1 {
+            self.buffer.push(obs, action, reward, next_obs, terminated);
+        } else {
+            self.pending.push(obs, action, reward);
+            let gamma = self.config.gamma;
+            if terminated || truncated {
+                while !self.pending.is_empty() {
+                    self.pending
+                        .store_oldest(&mut self.buffer, next_obs, terminated, gamma);
+                }
+            } else if self.pending.len() >= self.config.n_step {
+                self.pending
+                    .store_oldest(&mut self.buffer, next_obs, false, gamma);
+            }
+        }
         self.env_steps += 1;
         self.stage_steps += 1;
         let mut info = UpdateInfo::default();
@@ -658,6 +680,9 @@ impl Sac {
         }
         let old_hidden = self.config.hidden.clone();
         self.config = config.clone();
+        // Stages end at episode ends, where nothing is pending; a caller that never said an
+        // episode ended must not leak its steps into the next stage's returns.
+        self.pending = PendingSteps::default();
         if config.hidden != old_hidden {
             let (actor_shape, critic_shape) = shapes(self.obs_dim, self.act_dim, &config.hidden);
             self.actor = ParamGroup::new(actor_shape.param_shapes(), &self.device)?;

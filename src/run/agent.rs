@@ -53,6 +53,7 @@ pub trait Agent {
         reward: f64,
         next_obs: &[f32],
         terminated: bool,
+        truncated: bool,
     ) -> Result<usize, AgentError>;
     /// The latest losses and α (called at episode ends).
     fn training_stats(&self) -> Result<TrainingStats, AgentError>;

@@ -80,9 +80,10 @@ impl Agent for SacAgent {
         reward: f64,
         next_obs: &[f32],
         terminated: bool,
+        truncated: bool,
     ) -> Result<usize, AgentError> {
         self.sac
-            .observe(obs, action, reward as f32, next_obs, terminated)
+            .observe(obs, action, reward as f32, next_obs, terminated, truncated)
             .map(|i| i.updates)
             .map_err(err)
     }

@@ -400,6 +400,7 @@ fn config_json(c: &SacConfig) -> Value {
         "train_freq": c.train_freq,
         "gradient_steps": c.gradient_steps,
         "hidden": c.hidden,
+        "n_step": c.n_step,
     })
 }
 
@@ -845,6 +846,7 @@ impl<'a> Worker<'a> {
                     step.reward,
                     &self.next_obs,
                     step.terminated,
+                    step.truncated,
                 )
                 .map_err(agent_err("learning"))?;
             acc.learn_s += t.elapsed().as_secs_f64();

@@ -24,7 +24,7 @@ pub fn sac_config(params: &Params) -> SacConfig {
         train_freq: params.train_freq as usize,
         gradient_steps: params.gradient_steps as usize,
         hidden: params.hidden.iter().map(|&h| h as usize).collect(),
-        ..SacConfig::default()
+        n_step: params.n_step as usize,
     }
 }
 
@@ -52,6 +52,7 @@ mod tests {
             train_freq: 2,
             gradient_steps: 3,
             hidden: vec![64, 32],
+            n_step: 3,
         };
         let c = sac_config(&p);
         assert_eq!(c.learning_rate, 1e-5);
@@ -64,6 +65,7 @@ mod tests {
             (256, 1_000_000, 1000)
         );
         assert_eq!((c.train_freq, c.gradient_steps), (2, 3));
+        assert_eq!(c.n_step, 3);
         assert_eq!(c.hidden, vec![64, 32]);
 
         let auto = Params {

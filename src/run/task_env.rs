@@ -33,6 +33,8 @@ pub struct TaskEnv {
     layout: Layout,
     /// What the actions of [`Env::step`] command (the plan's scene).
     action_mode: ActionMode,
+    /// The plan's `action_rate` (a delta mode's largest change per second).
+    action_rate: Option<f64>,
 }
 
 fn setup(what: impl Into<String>) -> EnvError {
@@ -145,6 +147,7 @@ impl TaskEnv {
             success_value: 0.0,
             layout: Layout::default(),
             action_mode: scene.action,
+            action_rate: scene.action_rate.as_ref().map(|n| n.value),
         };
         // Catch a bad scene or a malformed reward now rather than mid-training: lay the scene
         // out without jitter and evaluate the reward and success once.
@@ -317,6 +320,7 @@ impl TaskEnv {
         } else {
             let targets = action::joint_targets(
                 mode,
+                self.action_rate,
                 action,
                 &self.now.joint_positions,
                 &self.now.tips,

@@ -5,12 +5,12 @@
 //! others are learning levers (docs/results.md measures them):
 //!
 //! - `joint_deltas`: each joint's target moves from its *measured* angle by at most
-//!   [`JOINT_DELTA_RATE`]·dt per control step.
+//!   rate·dt per control step (rate: the scene's `action_rate`, default [`JOINT_DELTA_RATE`]).
 //! - `tip_positions`: absolute fingertip positions in [`TIP_BOX_LOW`]..[`TIP_BOX_HIGH`]
 //!   (the benchmark's `end_effector_positions` idea), turned into joint targets by inverse
 //!   kinematics.
 //! - `tip_deltas`: each fingertip's target moves from its *measured* position by at most
-//!   [`TIP_SPEED`]·dt per axis and control step, then inverse kinematics.
+//!   rate·dt per axis and control step (default rate [`TIP_SPEED`]), then inverse kinematics.
 //!
 //! Deltas are taken from the measured state, not from the last command, so the observation
 //! stays Markov for the learner. The three non-benchmark modes add the gravity torque the PD
@@ -32,9 +32,9 @@ pub enum ActionMode {
     TipDeltas,
 }
 
-/// Largest joint-target change per second in `joint_deltas` (rad/s).
+/// Default largest joint-target change per second in `joint_deltas` (rad/s).
 pub const JOINT_DELTA_RATE: f64 = 3.0;
-/// Largest fingertip-target change per second and axis in `tip_deltas` (m/s).
+/// Default largest fingertip-target change per second and axis in `tip_deltas` (m/s).
 pub const TIP_SPEED: f64 = 0.5;
 /// The box `tip_positions` maps [-1, 1]³ onto, per finger (observation frame, m).
 pub const TIP_BOX_LOW: [f64; 3] = [-0.2, -0.2, 0.0];
@@ -66,19 +66,36 @@ impl ActionMode {
     pub fn is_default(&self) -> bool {
         *self == ActionMode::JointPositions
     }
+
+    /// Whether the mode commands changes (and so has a rate).
+    pub fn is_delta(self) -> bool {
+        matches!(self, ActionMode::JointDeltas | ActionMode::TipDeltas)
+    }
+
+    /// The default rate of a delta mode: rad/s for `joint_deltas`, m/s for `tip_deltas`.
+    pub fn default_rate(self) -> Option<f64> {
+        match self {
+            ActionMode::JointDeltas => Some(JOINT_DELTA_RATE),
+            ActionMode::TipDeltas => Some(TIP_SPEED),
+            _ => None,
+        }
+    }
 }
 
 /// The joint targets that `action` (9 values, clipped to [-1, 1]) commands in `mode`, from
 /// the measured joint angles `q` (rad) and fingertip centres `tips` (m), `dt` seconds per
-/// control step.
+/// control step; a delta mode moves at most `rate` per second (rad/s or m/s; `None`: the
+/// mode's default).
 pub fn joint_targets(
     mode: ActionMode,
+    rate: Option<f64>,
     action: &[f32],
     q: &[f64; JOINTS],
     tips: &[[f64; 3]; FINGERS],
     dt: f64,
 ) -> [f64; JOINTS] {
     let a = |k: usize| f64::from(action[k]).clamp(-1.0, 1.0);
+    let rate = rate.or(mode.default_rate()).unwrap_or(0.0);
     let mut targets = [0.0; JOINTS];
     match mode {
         ActionMode::JointPositions => {
@@ -91,7 +108,7 @@ pub fn joint_targets(
                 let qi = [q[3 * i], q[3 * i + 1], q[3 * i + 2]];
                 let mut wanted = [0.0; 3];
                 for j in 0..3 {
-                    wanted[j] = qi[j] + a(3 * i + j) * JOINT_DELTA_RATE * dt;
+                    wanted[j] = qi[j] + a(3 * i + j) * rate * dt;
                 }
                 hold_against_gravity(i, wanted, &mut targets);
             }
@@ -102,7 +119,7 @@ pub fn joint_targets(
                 for (d, g) in goal.iter_mut().enumerate() {
                     let x = a(3 * i + d);
                     *g = if mode == ActionMode::TipDeltas {
-                        tips[i][d] + x * TIP_SPEED * dt
+                        tips[i][d] + x * rate * dt
                     } else {
                         TIP_BOX_LOW[d] + (x + 1.0) * 0.5 * (TIP_BOX_HIGH[d] - TIP_BOX_LOW[d])
                     };
@@ -149,7 +166,7 @@ mod tests {
     fn joint_positions_is_the_benchmark_mapping() {
         let (q, tips) = rest();
         let action = [-1.0f32, 0.0, 1.0, 0.5, -0.5, 0.25, 2.0, -2.0, 0.0];
-        let t = joint_targets(ActionMode::JointPositions, &action, &q, &tips, 0.04);
+        let t = joint_targets(ActionMode::JointPositions, None, &action, &q, &tips, 0.04);
         for k in 0..JOINTS {
             let want = robot::action_to_target(f64::from(action[k]), k % 3);
             assert_eq!(t[k], want);
@@ -160,7 +177,7 @@ mod tests {
     fn zero_delta_actions_aim_at_the_measured_pose_plus_gravity() {
         let (q, tips) = rest();
         for mode in [ActionMode::JointDeltas, ActionMode::TipDeltas] {
-            let t = joint_targets(mode, &[0.0; JOINTS], &q, &tips, 0.04);
+            let t = joint_targets(mode, None, &[0.0; JOINTS], &q, &tips, 0.04);
             for i in 0..FINGERS {
                 let hold = robot::gravity_torques(i, [q[3 * i], q[3 * i + 1], q[3 * i + 2]], GRAVITY);
                 for j in 0..3 {
@@ -178,7 +195,7 @@ mod tests {
         let mut action = [0.0f32; JOINTS];
         action[2] = 1.0; // finger 0 up
         action[3] = -1.0; // finger 1 toward -x
-        let t = joint_targets(ActionMode::TipDeltas, &action, &q, &tips, dt);
+        let t = joint_targets(ActionMode::TipDeltas, Some(TIP_SPEED), &action, &q, &tips, dt);
         // Undo the gravity offset to find where the IK aimed.
         for i in 0..2 {
             let seed = [q[3 * i], q[3 * i + 1], q[3 * i + 2]];

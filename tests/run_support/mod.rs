@@ -32,6 +32,7 @@ pub fn params(name: &str, lr: &str) -> Params {
         train_freq: 1,
         gradient_steps: 1,
         hidden: vec![8],
+        n_step: 1,
     }
 }
 
@@ -108,6 +109,7 @@ pub fn three_stage_plan(steps: u32) -> Plan {
             skip_frame: 3,
             control_dt: 0.012,
             action: Default::default(),
+            action_rate: None,
         },
         basis: vec!["approach".into(), "bonus".into()],
         components: vec![component("approach"), component("bonus")],
@@ -318,6 +320,7 @@ impl Agent for FakeAgent {
         reward: f64,
         _next: &[f32],
         _terminated: bool,
+        _truncated: bool,
     ) -> Result<usize, AgentError> {
         for a in 0..ACT {
             for i in 0..OBS {

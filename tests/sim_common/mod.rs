@@ -164,6 +164,7 @@ pub fn plan_with(tasks: Vec<Task>) -> Plan {
             skip_frame: 3,
             control_dt: 0.012,
             action: Default::default(),
+            action_rate: None,
         },
         basis: components().into_iter().map(|c| c.name).collect(),
         components: components(),

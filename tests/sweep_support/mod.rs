@@ -25,6 +25,7 @@ pub fn params(name: &str, lr: &str) -> Params {
         train_freq: 1,
         gradient_steps: 1,
         hidden: vec![256, 256],
+        n_step: 1,
     }
 }
 
@@ -81,6 +82,7 @@ pub fn plan(stages: Vec<Stage>, seeds: Vec<u64>) -> Plan {
             skip_frame: 3,
             control_dt: 0.012,
             action: Default::default(),
+            action_rate: None,
         },
         basis: vec!["c".into()],
         components: vec![Component {
