@@ -1,6 +1,9 @@
 //! `report` over run directories written by the executor (with fakes): plots are written
 //! and decodable, the tables hold the paper's accounting, and odd inputs are clear errors.
+//! Over hand-written run directories with known success: the comparison between arms
+//! (bootstrap intervals, censoring, claim lines, `comparison.csv`).
 
+mod cli_support;
 mod run_support;
 
 use kcac::env::EnvError;
@@ -107,11 +110,22 @@ fn threshold_accounting_follows_the_moving_mean() {
             .filter(|e| e.stage == 2)
             .map(|e| e.success)
             .collect();
-        let s = report::summarize(&data, "x", 3);
+        let s = report::summarize(&data, "x", 3, 0.5);
         let mine = s.seeds.iter().find(|x| x.seed == seed.seed).unwrap();
-        let expect = (3..=target.len())
-            .find(|&e| target[e - 3..e].iter().sum::<f64>() / 3.0 >= data.solved_above);
+        // The fraction of the last 3 episodes whose success is above `solved_above`.
+        let solved = |e: usize| {
+            target[e - 3..e]
+                .iter()
+                .filter(|&&v| v > data.solved_above)
+                .count() as f64
+                / 3.0
+        };
+        let expect = (3..=target.len()).find(|&e| solved(e) >= 0.5);
         assert_eq!(mine.to_threshold, expect.map(|e| e as u32));
+        assert_eq!(mine.total_to_threshold, expect.map(|e| e as u32 + 4));
+        assert_eq!(mine.total_episodes, 4 + target.len() as u32);
+        let auc = target.iter().sum::<f64>() / target.len() as f64;
+        assert!((mine.auc.unwrap() - auc).abs() < 1e-12);
         let last: f64 = target[target.len() - 3..].iter().sum::<f64>() / 3.0;
         assert!((mine.final_success.unwrap() - last).abs() < 1e-12);
         let returns: Vec<f64> = seed
@@ -170,4 +184,214 @@ fn bad_inputs_are_clear_errors() {
         msg.contains("episodes.csv, line 3") && msg.contains("`two`"),
         "{msg}"
     );
+}
+
+/// A run directory written by hand: `pre` pre-training episodes of `reach` (success 0), then
+/// per seed the target stage `place`'s success values.
+fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
+    let mut plan = three_stage_plan(6);
+    plan.curriculum = curriculum.into();
+    plan.stages.remove(1);
+    plan.stages[0].transition = Transition::Episodes { episodes: pre };
+    let n = target[0].len() as u32;
+    plan.stages[1].transition = Transition::Episodes { episodes: n };
+    if pre == 0 {
+        plan.stages.remove(0);
+    }
+    plan.seeds = (0..target.len() as u64).collect();
+    fs::create_dir_all(dir).unwrap();
+    fs::write(dir.join("plan.json"), kcac::plan::plan_to_json(&plan)).unwrap();
+    let stages = plan.stages.len();
+    for (seed, successes) in target.iter().enumerate() {
+        let seed_dir = dir.join(format!("seed_{seed}"));
+        fs::create_dir_all(&seed_dir).unwrap();
+        let mut csv = String::from(
+            "seed,stage,task,stage_episode,episode,env_steps,steps,return,success,ended,elapsed_s\n",
+        );
+        let rows = (0..pre)
+            .map(|_| (1, "reach", 0.0))
+            .chain(successes.iter().map(|&v| (stages, "place", v)));
+        let mut stage_episode = [0u32; 3];
+        for (i, (stage, task, success)) in rows.enumerate() {
+            stage_episode[stage] += 1;
+            let e = i + 1;
+            csv.push_str(&format!(
+                "{seed},{stage},{task},{},{e},{},6,{success},{success},time_limit,{e}.0\n",
+                stage_episode[stage],
+                6 * e
+            ));
+        }
+        fs::write(seed_dir.join("episodes.csv"), csv).unwrap();
+        fs::write(
+            seed_dir.join("events.jsonl"),
+            format!("{{\"event\":\"finished\",\"seed\":{seed},\"wall_s\":1.5}}\n"),
+        )
+        .unwrap();
+    }
+}
+
+/// Arm `fast`: 4 pre-training episodes, then 30 target episodes that fail 2, 3, 4 times
+/// (seeds 0, 1, 2) and then always succeed. Arm `never`: 30 target episodes, never solved.
+fn two_arms(root: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let fast_seeds: Vec<Vec<f64>> = (0..3)
+        .map(|s| (0..30).map(|i| if i < 2 + s { 0.0 } else { 1.0 }).collect())
+        .collect();
+    let never_seeds = vec![vec![0.0; 30], vec![0.0; 30], vec![0.3; 30]];
+    let (fast, never) = (root.join("fast"), root.join("never"));
+    write_run(&fast, "fast", 4, &fast_seeds);
+    write_run(&never, "never", 0, &never_seeds);
+    (fast, never)
+}
+
+#[test]
+fn comparing_two_arms_gives_intervals_censoring_and_a_claim() {
+    let dir = tempfile::tempdir().unwrap();
+    let (fast, never) = two_arms(dir.path());
+    let out = dir.path().join("report");
+    let mut opts = ReportOptions::new(&out);
+    opts.window = Some(5);
+    opts.baseline = Some("never".into());
+    let r = report::report(&[fast.clone(), never.clone()], &opts).unwrap();
+
+    // Per seed: with 5 episodes and threshold 0.5, 3 of the last 5 solved, i.e. the
+    // target episodes 5, 6, 7, after 4 pre-training episodes.
+    let f = &r.summaries[0];
+    let totals: Vec<Option<u32>> = f.seeds.iter().map(|s| s.total_to_threshold).collect();
+    assert_eq!(totals, vec![Some(9), Some(10), Some(11)]);
+    let (a, b) = (&r.arms[0], &r.arms[1]);
+    let fin = a.final_success.unwrap();
+    assert_eq!((fin.estimate, fin.lo, fin.hi), (1.0, 1.0, 1.0));
+    let auc = a.auc.unwrap();
+    assert!((auc.estimate - 0.9).abs() < 1e-12, "{auc:?}");
+    assert!(auc.lo < auc.estimate && auc.estimate < auc.hi, "{auc:?}");
+    assert_eq!((a.reached, a.censored), (3, false));
+    assert_eq!(a.total.unwrap().estimate, 10.0);
+    assert!((b.final_success.unwrap().estimate - 0.1).abs() < 1e-12);
+    assert_eq!((b.reached, b.seeds, b.censored), (0, 3, true));
+    // Censored: the 30 episodes each ran, a lower bound.
+    let t = b.total.unwrap();
+    assert_eq!((t.estimate, t.lo, t.hi), (30.0, 30.0, 30.0));
+
+    assert_eq!(r.claims.len(), 1);
+    let c = &r.claims[0];
+    assert_eq!((c.arm.as_str(), c.baseline.as_str()), ("fast", "never"));
+    for d in [&c.final_success, &c.auc, &c.episodes] {
+        assert_eq!(d.verdict, report::Verdict::Supported, "{d:?}");
+    }
+    let line = c.line();
+    println!("{line}");
+    assert!(
+        line.starts_with("claim: fast vs never: final success +0.90 (95 % CI of the difference ["),
+        "{line}"
+    );
+    assert!(line.contains("— supported; AUC +0.80"), "{line}");
+    assert!(
+        line.contains("total episodes to threshold −67 % (10 vs ≥30; 95 % CI ["),
+        "{line}"
+    );
+    assert!(
+        line.ends_with("reached by 3 of 3 vs 0 of 3 seeds) — supported"),
+        "{line}"
+    );
+
+    let md = fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("## Claims"), "{md}");
+    assert!(md.contains(&format!("\n{line}\n")), "{md}");
+    assert!(
+        md.contains("| fast | 3 | 1.00 [1.00, 1.00] | 0.90 ["),
+        "{md}"
+    );
+    assert!(
+        md.contains("| never | 3 | 0.10 [0.00, 0.30] | 0.10 [0.00, 0.30] | 0 of 3 seeds | — | ≥30 [≥30, ≥30] |"),
+        "{md}"
+    );
+    assert!(md.contains("| fast | 3 | 4 | 6 ± 1 | 4 + 6 = 10 |"), "{md}");
+    assert!(md.contains("| 2 | 4 | 30 | 7 | 11 |"), "{md}");
+    assert!(md.contains("| 0 | 0 | 30 | — | ≥30 (censored) |"), "{md}");
+
+    let mut rows = csv::Reader::from_path(out.join("comparison.csv")).unwrap();
+    let headers = rows.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+    let get = |row: usize, col: &str| {
+        rows[row]
+            .get(headers.iter().position(|h| h == col).unwrap())
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(rows.len(), 2);
+    assert_eq!(get(0, "label"), "fast");
+    assert_eq!(get(0, "seeds"), "3");
+    assert_eq!(get(0, "final_mean"), "1.0");
+    assert_eq!(get(0, "reached"), "3");
+    assert_eq!(get(0, "episodes_reached_mean"), "10.0");
+    assert_eq!(get(0, "episodes_lower_bound"), "false");
+    assert_eq!(get(1, "label"), "never");
+    assert_eq!(get(1, "reached"), "0");
+    assert_eq!(get(1, "episodes_reached_mean"), "");
+    assert_eq!(get(1, "episodes_mean"), "30.0");
+    assert_eq!(get(1, "episodes_lower_bound"), "true");
+
+    // Deterministic: the same report again, byte for byte.
+    let again = report::report(&[fast, never], &opts).unwrap();
+    assert_eq!(again.markdown, r.markdown);
+}
+
+#[test]
+fn the_cli_prints_claims_against_the_chosen_baseline() {
+    use cli_support::{kcacc, stdout, text};
+    let dir = tempfile::tempdir().unwrap();
+    let (fast, never) = two_arms(dir.path());
+    let out = dir.path().join("rep");
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "report",
+            fast.to_str().unwrap(),
+            never.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--window",
+            "5",
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let a = args(extra);
+        kcacc(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    // By default the first run is the baseline.
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let claim = stdout(&o)
+        .lines()
+        .find(|l| l.starts_with("claim: "))
+        .map(String::from);
+    let claim = claim.unwrap_or_else(|| panic!("a claim line: {}", text(&o)));
+    assert!(
+        claim.starts_with("claim: never vs fast: final success −0.90"),
+        "{claim}"
+    );
+    assert!(claim.contains("— contradicted"), "{claim}");
+    assert!(out.join("comparison.csv").exists());
+
+    let o = run(&["--compare", "never", "--threshold", "0.9"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        stdout(&o).contains("\nclaim: fast vs never: final success +0.90"),
+        "{}",
+        text(&o)
+    );
+    // 5 of the last 5 solved: target episodes 7, 8, 9.
+    assert!(
+        stdout(&o).contains("| fast | 3 | 4 | 8 ± 1 | 4 + 8 = 12 |"),
+        "{}",
+        text(&o)
+    );
+
+    let o = run(&["--compare", "nobody"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("`fast`, `never`"), "{}", text(&o));
+    let o = run(&["--threshold", "1.5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("fraction"), "{}", text(&o));
 }

@@ -1,4 +1,5 @@
-//! `kcacc report RUN_DIR... [--out DIR]`: plots and tables from run directories. A sweep
+//! `kcacc report RUN_DIR... [--out DIR] [--threshold F] [--compare LABEL]`: plots, tables,
+//! `comparison.csv` and claim lines (in `summary.md`, printed) from run directories. A sweep
 //! directory (`kcacc sweep --local` or `--slurm`) stands for its grid points.
 
 use kcac::report::{self, Band, ReportOptions};
@@ -12,8 +13,8 @@ pub struct Args {
     /// sweep directories (one line per grid point).
     #[arg(required = true, value_name = "RUN_DIR")]
     pub runs: Vec<PathBuf>,
-    /// Where to write the plots and summary.md [default: RUN_DIR/report for one run,
-    /// ./report for several].
+    /// Where to write the plots, summary.md and comparison.csv [default: RUN_DIR/report for
+    /// one run, ./report for several].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Episodes of the moving mean behind "to threshold" and "final success" [default: the
@@ -26,6 +27,29 @@ pub struct Args {
     /// The spread drawn around each mean: one standard deviation, or min to max over seeds.
     #[arg(long, value_enum, default_value_t = BandArg::Std)]
     pub band: BandArg,
+    /// The fraction of the last WINDOW target-stage episodes solved (success above the target
+    /// task's `solved_above`) that counts as reaching the threshold, behind "to threshold"
+    /// and "total episodes to threshold".
+    #[arg(
+        long,
+        value_name = "FRACTION",
+        default_value_t = report::DEFAULT_THRESHOLD,
+        value_parser = fraction
+    )]
+    pub threshold: f64,
+    /// The run the others are compared against in the claim lines: its label (as in the
+    /// table) or its directory [default: the first run].
+    #[arg(long, value_name = "BASELINE_LABEL")]
+    pub compare: Option<String>,
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
+        _ => Err(format!(
+            "`{s}` is not a fraction of episodes solved (0 to 1)"
+        )),
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -83,6 +107,8 @@ pub fn run(args: Args) -> ExitCode {
             BandArg::Std => Band::Std,
             BandArg::Minmax => Band::MinMax,
         },
+        threshold: args.threshold,
+        baseline: args.compare.clone(),
     };
     match report::report(&runs, &opts) {
         Ok(r) => {

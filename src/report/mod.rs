@@ -1,16 +1,22 @@
 //! Reports from run directories: the target stage's success vs episode over seeds (mean and
 //! spread, one line per curriculum, as the paper's Figures 6–15), evaluation curves, a
 //! whole-curriculum view with stage boundaries, and markdown tables with the paper's
-//! "60 + 900 + 540 = 1500 episodes" accounting.
+//! "60 + 900 + 540 = 1500 episodes" accounting, and the comparison between curricula:
+//! final success, area under the success curve and total episodes to the threshold with
+//! bootstrap intervals over seeds, and one claim line per curriculum against a baseline.
 
+mod compare;
 mod plot;
 mod read;
+pub mod stats;
 mod summary;
 mod table;
 
+pub use compare::{arm_stats, claim, claims, ArmStats, Claim, Difference};
 pub use plot::{Curve, Figure};
 pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
-pub use summary::{first_reaching, summarize, CurriculumSummary, MeanStd, SeedSummary};
+pub use stats::{Interval, Verdict};
+pub use summary::{first_reaching, solved, summarize, CurriculumSummary, MeanStd, SeedSummary};
 pub use table::duration;
 
 pub use crate::plan::Metric;
@@ -36,7 +42,14 @@ pub enum ReportError {
     Plot(String),
     #[error("no run directories given")]
     NoRuns,
+    #[error("the threshold {0} is not a fraction of episodes solved (0 to 1)")]
+    BadThreshold(f64),
+    #[error("no run labelled `{label}` to compare against; the runs are: {labels}")]
+    UnknownBaseline { label: String, labels: String },
 }
+
+/// The default threshold: half of the last W target-stage episodes solved.
+pub const DEFAULT_THRESHOLD: f64 = 0.5;
 
 /// The spread drawn around each mean line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,6 +70,12 @@ pub struct ReportOptions {
     /// window.
     pub smooth: Option<u32>,
     pub band: Band,
+    /// The fraction of the last `window` target-stage episodes solved (success above the
+    /// target task's `solved_above`) that counts as reaching the threshold.
+    pub threshold: f64,
+    /// The label (or run directory) of the run the others are compared against; default:
+    /// the first.
+    pub baseline: Option<String>,
 }
 
 impl ReportOptions {
@@ -66,6 +85,8 @@ impl ReportOptions {
             window: None,
             smooth: None,
             band: Band::Std,
+            threshold: DEFAULT_THRESHOLD,
+            baseline: None,
         }
     }
 }
@@ -76,6 +97,10 @@ pub struct Report {
     pub files: Vec<PathBuf>,
     pub markdown: String,
     pub summaries: Vec<CurriculumSummary>,
+    /// Per run, in order.
+    pub arms: Vec<ArmStats>,
+    /// Every run but the baseline against it (empty for one run).
+    pub claims: Vec<Claim>,
 }
 
 /// The default report directory: `RUN_DIR/report` for one run, `./report` for several.
@@ -317,7 +342,15 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
     if dirs.is_empty() {
         return Err(ReportError::NoRuns);
     }
+    if !(0.0..=1.0).contains(&opts.threshold) {
+        return Err(ReportError::BadThreshold(opts.threshold));
+    }
     let runs: Vec<RunData> = dirs.iter().map(|d| read_run(d)).collect::<Result<_, _>>()?;
+    let labels = labels(&runs);
+    let baseline = match &opts.baseline {
+        None => 0,
+        Some(b) => baseline_index(&runs, &labels, b)?,
+    };
     std::fs::create_dir_all(&opts.out).map_err(|source| ReportError::Io {
         path: opts.out.clone(),
         source,
@@ -328,7 +361,6 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         .unwrap_or(10)
         .max(1);
     let smooth_w = opts.smooth.unwrap_or(window).max(1);
-    let labels = labels(&runs);
     let target = runs[0]
         .stages
         .last()
@@ -399,11 +431,24 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
     let summaries: Vec<CurriculumSummary> = runs
         .iter()
         .zip(&labels)
-        .map(|(r, l)| summarize(r, l, window))
+        .map(|(r, l)| summarize(r, l, window, opts.threshold))
         .collect();
+    let arms: Vec<ArmStats> = summaries.iter().map(arm_stats).collect();
+    let claims = claims(&summaries, baseline);
+    let csv_path = opts.out.join("comparison.csv");
+    compare::write_csv(
+        &csv_path,
+        &arms
+            .iter()
+            .zip(&summaries)
+            .zip(&runs)
+            .map(|((a, s), r)| (a.clone(), s, r.dir.clone()))
+            .collect::<Vec<_>>(),
+    )?;
+    files.push(csv_path);
     let pairs: Vec<(RunData, CurriculumSummary)> =
         runs.into_iter().zip(summaries.iter().cloned()).collect();
-    let markdown = table::markdown(&pairs, &plot_names);
+    let markdown = table::markdown(&pairs, &arms, &claims, &plot_names);
     let md_path = opts.out.join("summary.md");
     std::fs::write(&md_path, &markdown).map_err(|source| ReportError::Io {
         path: md_path.clone(),
@@ -414,7 +459,37 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         files,
         markdown,
         summaries,
+        arms,
+        claims,
     })
+}
+
+/// The run `name` stands for: its label, else its directory as given (or its last part).
+fn baseline_index(runs: &[RunData], labels: &[String], name: &str) -> Result<usize, ReportError> {
+    labels
+        .iter()
+        .position(|l| l == name)
+        .or_else(|| {
+            runs.iter()
+                .position(|r| r.dir == std::path::Path::new(name))
+        })
+        .or_else(|| {
+            let by_dir: Vec<usize> = (0..runs.len())
+                .filter(|&i| runs[i].dir.file_name().is_some_and(|n| n == name))
+                .collect();
+            match by_dir[..] {
+                [one] => Some(one),
+                _ => None,
+            }
+        })
+        .ok_or_else(|| ReportError::UnknownBaseline {
+            label: name.to_string(),
+            labels: labels
+                .iter()
+                .map(|l| format!("`{l}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
 }
 
 #[cfg(test)]

@@ -1,6 +1,10 @@
 //! The figures of a report: per seed and per curriculum, the paper's accounting of
-//! pre-training episodes + target-stage episodes to the threshold = total, final success and
-//! wall time.
+//! pre-training episodes + target-stage episodes to the threshold = total, final success,
+//! the area under the target stage's success curve and wall time.
+//!
+//! "The threshold" is reached at the first target-stage episode at which the fraction of the
+//! last `window` episodes that were solved (success value above the target task's
+//! `solved_above`) is at least `threshold`.
 
 use super::read::{EpisodeRec, RunData, SeedData};
 
@@ -36,10 +40,19 @@ pub struct SeedSummary {
     pub pre_episodes: Vec<u32>,
     /// Target-stage episodes so far.
     pub target_episodes: u32,
-    /// The first target-stage episode at which the moving mean success reached the threshold.
+    /// The first target-stage episode at which the fraction of the last `window` episodes
+    /// solved reached the threshold.
     pub to_threshold: Option<u32>,
+    /// Episodes over all stages up to and including that one (pre-training included).
+    pub total_to_threshold: Option<u32>,
+    /// Episodes over all stages that the seed ran (the lower bound of the total to the
+    /// threshold of a seed that never reached it).
+    pub total_episodes: u32,
     /// Mean success over the last `window` target-stage episodes.
     pub final_success: Option<f64>,
+    /// Mean success over all target-stage episodes: the area under the target stage's
+    /// success curve, normalised by its length.
+    pub auc: Option<f64>,
     /// Mean return over the same episodes (where curricula differ before any succeeds).
     pub final_return: Option<f64>,
     /// Mean success of the last evaluation round of the target stage.
@@ -54,6 +67,10 @@ pub struct CurriculumSummary {
     pub label: String,
     pub target: String,
     pub window: u32,
+    /// The target task's "solved" threshold on an episode's success value.
+    pub solved_above: f64,
+    /// The fraction of the last `window` target-stage episodes solved that counts as
+    /// reaching the threshold.
     pub threshold: f64,
     pub seeds: Vec<SeedSummary>,
     pub pre_episodes: Vec<Option<MeanStd>>,
@@ -62,6 +79,24 @@ pub struct CurriculumSummary {
     pub final_return: Option<MeanStd>,
     pub final_eval_success: Option<MeanStd>,
     pub wall_s: Option<MeanStd>,
+}
+
+impl CurriculumSummary {
+    /// Seeds that reached the threshold.
+    pub fn reached(&self) -> usize {
+        self.seeds
+            .iter()
+            .filter(|s| s.to_threshold.is_some())
+            .count()
+    }
+}
+
+/// 1 for an episode whose success value is above `solved_above`, else 0.
+pub fn solved(success: &[f64], solved_above: f64) -> Vec<f64> {
+    success
+        .iter()
+        .map(|&v| if v > solved_above { 1.0 } else { 0.0 })
+        .collect()
 }
 
 /// The target (last) stage's episodes of a seed, in order.
@@ -93,15 +128,18 @@ pub fn first_reaching(values: &[f64], window: usize, threshold: f64) -> Option<u
     None
 }
 
-pub fn summarize(run: &RunData, label: &str, window: u32) -> CurriculumSummary {
+/// A run's accounting: `window` episodes behind the moving means, `threshold` the fraction
+/// of them solved that counts as reaching the threshold.
+pub fn summarize(run: &RunData, label: &str, window: u32, threshold: f64) -> CurriculumSummary {
     let n = run.stages.len();
     let seeds: Vec<SeedSummary> = run
         .seeds
         .iter()
         .map(|s| {
-            let pre_episodes = (1..n)
+            let pre_episodes: Vec<u32> = (1..n)
                 .map(|k| s.episodes.iter().filter(|e| e.stage == k).count() as u32)
                 .collect();
+            let pre_total: u32 = pre_episodes.iter().sum();
             let episodes = target_episodes(run, s);
             let target: Vec<f64> = episodes.iter().map(|e| e.success).collect();
             let from = target.len().saturating_sub(window.max(1) as usize);
@@ -123,12 +161,20 @@ pub fn summarize(run: &RunData, label: &str, window: u32) -> CurriculumSummary {
                     .collect();
                 MeanStd::of(&xs).map(|m| m.mean)
             });
+            let to_threshold = first_reaching(
+                &solved(&target, run.solved_above),
+                window as usize,
+                threshold,
+            );
             SeedSummary {
                 seed: s.seed,
                 pre_episodes,
                 target_episodes: target.len() as u32,
-                to_threshold: first_reaching(&target, window as usize, run.solved_above),
+                to_threshold,
+                total_to_threshold: to_threshold.map(|t| pre_total + t),
+                total_episodes: pre_total + target.len() as u32,
                 final_success: MeanStd::of(last).map(|m| m.mean),
+                auc: MeanStd::of(&target).map(|m| m.mean),
                 final_return: MeanStd::of(&last_returns).map(|m| m.mean),
                 final_eval_success,
                 wall_s: s.wall_s,
@@ -143,7 +189,8 @@ pub fn summarize(run: &RunData, label: &str, window: u32) -> CurriculumSummary {
         label: label.to_string(),
         target: run.stages[n - 1].task.clone(),
         window,
-        threshold: run.solved_above,
+        solved_above: run.solved_above,
+        threshold,
         pre_episodes: (0..n - 1)
             .map(|k| collect(&|s| Some(s.pre_episodes[k] as f64)))
             .collect(),
@@ -166,6 +213,14 @@ mod tests {
         assert_eq!(first_reaching(&[1.0, 1.0], 3, 0.9), None);
         assert_eq!(first_reaching(&[0.0, 0.5, 1.0, 1.0, 0.8], 2, 0.9), Some(4));
         assert_eq!(first_reaching(&[0.0, 0.95], 1, 0.9), Some(2));
+    }
+
+    #[test]
+    fn solved_means_strictly_above() {
+        assert_eq!(
+            solved(&[0.0, 0.9, 0.91, 1.0, f64::NAN], 0.9),
+            vec![0.0, 0.0, 1.0, 1.0, 0.0]
+        );
     }
 
     #[test]

@@ -1,7 +1,10 @@
-//! Markdown tables: one summary row per curriculum, then one table per curriculum with a
-//! row per seed.
+//! Markdown tables: one summary row per curriculum, the comparison over seeds (bootstrap
+//! intervals) and the claims against the baseline, then one table per curriculum with a row
+//! per seed.
 
+use super::compare::{ArmStats, Claim};
 use super::read::RunData;
+use super::stats::{self, Interval};
 use super::summary::{CurriculumSummary, MeanStd};
 use std::fmt::Write;
 
@@ -73,6 +76,83 @@ fn total(s: &CurriculumSummary) -> String {
     }
 }
 
+/// `0.80 [0.70, 0.90]`; one seed: `0.80 [n=1]`.
+fn interval(ci: &Option<Interval>, decimals: usize, bound: &str) -> String {
+    match ci {
+        None => "—".into(),
+        Some(c) if c.n == 1 => format!("{bound}{:.*} [n=1]", decimals, c.estimate),
+        Some(c) => format!(
+            "{bound}{:.*} [{bound}{:.*}, {bound}{:.*}]",
+            decimals, c.estimate, decimals, c.lo, decimals, c.hi
+        ),
+    }
+}
+
+fn comparison(md: &mut String, arms: &[ArmStats], first: &CurriculumSummary) {
+    let _ = writeln!(md, "\n## Comparison over seeds\n");
+    let _ = writeln!(
+        md,
+        "Means over seeds with 95 % bootstrap confidence intervals (seeds resampled with \
+         replacement, {},{:03} resamples, percentile interval, fixed generator seed; one seed: the \
+         point itself, `[n=1]`). \"Final success\": each seed's mean success over its last {w} \
+         target-stage episodes. \"AUC\": each seed's mean success over all its target-stage \
+         episodes (the area under the success curve, normalised to [0, 1]). \"Total episodes \
+         to threshold\": episodes over all stages, pre-training included, until the fraction \
+         of the last {w} target-stage episodes solved (success above {}) first reaches {}; a \
+         seed that never reaches it is censored and counts as the episodes it ran, so an \
+         interval marked ≥ is a lower bound.\n",
+        stats::RESAMPLES / 1000,
+        stats::RESAMPLES % 1000,
+        first.solved_above,
+        first.threshold,
+        w = first.window,
+    );
+    let _ = writeln!(
+        md,
+        "| curriculum | seeds | final success [95 % CI] | AUC [95 % CI] | reached the threshold \
+         (fraction solved over {} episodes ≥ {}) | total episodes to threshold, seeds that \
+         reached it | total episodes to threshold [95 % CI], censored as ≥ |",
+        first.window, first.threshold
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for a in arms {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} of {} seeds | {} | {} |",
+            a.label,
+            a.seeds,
+            interval(&a.final_success, 2, ""),
+            interval(&a.auc, 2, ""),
+            a.reached,
+            a.seeds,
+            episodes(&a.total_reached),
+            interval(&a.total, 0, if a.censored { "≥" } else { "" })
+        );
+    }
+}
+
+fn claims(md: &mut String, claims: &[Claim]) {
+    if claims.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Claims\n");
+    let _ = writeln!(
+        md,
+        "Each arm against the baseline `{}`: the difference of the means (this arm − the \
+         baseline; episodes relative to the baseline's) with its 95 % bootstrap interval, each \
+         arm's seeds resampled independently. Supported: the interval excludes 0 in the \
+         claimed direction (higher success and AUC, fewer episodes); contradicted: it \
+         excludes 0 the other way; otherwise (or with fewer than 2 seeds in an arm) \
+         inconclusive. Censored seeds are lower bounds: fewer episodes is supported only when \
+         every seed of the arm reached the threshold, contradicted only when every seed of the \
+         baseline did.\n",
+        claims[0].baseline
+    );
+    for c in claims {
+        let _ = writeln!(md, "{}\n", c.line());
+    }
+}
+
 fn reached(s: &CurriculumSummary) -> String {
     let n = s.seeds.len();
     let k = s.seeds.iter().filter(|x| x.to_threshold.is_some()).count();
@@ -84,7 +164,12 @@ fn reached(s: &CurriculumSummary) -> String {
 }
 
 /// The whole markdown report.
-pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> String {
+pub fn markdown(
+    runs: &[(RunData, CurriculumSummary)],
+    arms: &[ArmStats],
+    claim_list: &[Claim],
+    plots: &[String],
+) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# kcacc report\n");
     let targets: Vec<&str> = runs.iter().map(|(_, s)| s.target.as_str()).collect();
@@ -92,9 +177,10 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
         let _ = writeln!(
             md,
             "Target task `{}` (success reduced per episode as `{}`). \"To threshold\" is the first \
-             target-stage episode at which the mean success over the last {} episodes reaches {}; \
-             \"final success\" and \"final return\" are means over the last {} target-stage episodes. Mean ± std over seeds.\n",
-            s.target, first.reduce, s.window, s.threshold, s.window
+             target-stage episode at which the fraction of the last {} episodes solved (success \
+             above {}) reaches {}; \"final success\" and \"final return\" are means over the \
+             last {} target-stage episodes. Mean ± std over seeds.\n",
+            s.target, first.reduce, s.window, s.solved_above, s.threshold, s.window
         );
         if targets.iter().any(|t| *t != s.target) {
             let _ = writeln!(
@@ -146,6 +232,10 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
                 .unwrap_or_else(|| "—".into())
         );
     }
+    if let Some((_, first)) = runs.first() {
+        comparison(&mut md, arms, first);
+    }
+    claims(&mut md, claim_list);
     for p in plots {
         let _ = writeln!(md, "\n![{p}]({p})");
     }
@@ -160,8 +250,8 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
         if !run.missing_seeds.is_empty() {
             let _ = writeln!(md, "Seeds without data yet: {:?}.\n", run.missing_seeds);
         }
-        let _ = writeln!(md, "| seed | pre-training | target episodes | to threshold | final success | final return | final eval success | wall time | finished |");
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| seed | pre-training | target episodes | to threshold | total to threshold | final success | AUC | final return | final eval success | wall time | finished |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
         for x in &s.seeds {
             let pre = if x.pre_episodes.is_empty() {
                 "0".to_string()
@@ -174,13 +264,19 @@ pub fn markdown(runs: &[(RunData, CurriculumSummary)], plots: &[String]) -> Stri
             };
             let _ = writeln!(
                 md,
-                "| {} | {pre} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {pre} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 x.seed,
                 x.target_episodes,
                 x.to_threshold
                     .map(|t| t.to_string())
                     .unwrap_or_else(|| "—".into()),
+                x.total_to_threshold
+                    .map(|t| t.to_string())
+                    .unwrap_or_else(|| format!("≥{} (censored)", x.total_episodes)),
                 x.final_success
+                    .map(|v| format!("{v:.3}"))
+                    .unwrap_or_else(|| "—".into()),
+                x.auc
                     .map(|v| format!("{v:.3}"))
                     .unwrap_or_else(|| "—".into()),
                 x.final_return
