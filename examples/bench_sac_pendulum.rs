@@ -79,8 +79,15 @@ fn run(seed: u64, steps: usize, every: usize, episodes: u64) -> RunResult {
         for _ in 0..chunk {
             sac.act(&obs, ActMode::Explore, &mut act).unwrap();
             let st = env.step(&act, &mut next).unwrap();
-            sac.observe(&obs, &act, st.reward as f32, &next, st.terminated, st.truncated)
-                .unwrap();
+            sac.observe(
+                &obs,
+                &act,
+                st.reward as f32,
+                &next,
+                st.terminated,
+                st.truncated,
+            )
+            .unwrap();
             if st.terminated || st.truncated {
                 episode += 1;
                 env.reset(seed * 1_000_000 + episode, &mut obs).unwrap();

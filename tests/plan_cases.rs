@@ -173,7 +173,10 @@ fn the_paper_tasks_compile_as_the_benchmark_runs_them() {
     assert!(p.stages.is_empty());
     assert_eq!(p.curriculum, "");
     let names: Vec<&str> = p.tasks.iter().map(|t| t.name.as_str()).collect();
-    assert_eq!(names, ["reach", "grasp", "lift", "pick", "stack", "stack_gated"]);
+    assert_eq!(
+        names,
+        ["reach", "grasp", "lift", "pick", "stack", "stack_gated"]
+    );
     assert_eq!(
         &p.basis[..8],
         ["end", "move", "vert", "goal1", "goal2", "dist", "hori", "vel"]

@@ -86,8 +86,15 @@ fn train(sac: &mut Sac, env: &mut dyn Env, steps: usize, episode_seed: &mut u64)
     for _ in 0..steps {
         sac.act(&obs, ActMode::Explore, &mut act).unwrap();
         let st = env.step(&act, &mut next).unwrap();
-        sac.observe(&obs, &act, st.reward as f32, &next, st.terminated, st.truncated)
-            .unwrap();
+        sac.observe(
+            &obs,
+            &act,
+            st.reward as f32,
+            &next,
+            st.terminated,
+            st.truncated,
+        )
+        .unwrap();
         if st.terminated || st.truncated {
             *episode_seed += 1;
             env.reset(*episode_seed, &mut obs).unwrap();
@@ -152,7 +159,14 @@ fn bad_inputs_are_errors_not_panics() {
         Err(RlError::Length { .. })
     ));
     assert!(matches!(
-        sac.observe(&[0.0, f32::NAN, 0.0, 0.0], &act, 0.0, &[0.0; 4], false, false),
+        sac.observe(
+            &[0.0, f32::NAN, 0.0, 0.0],
+            &act,
+            0.0,
+            &[0.0; 4],
+            false,
+            false
+        ),
         Err(RlError::NonFinite {
             what: "observation",
             index: 1
@@ -398,8 +412,15 @@ fn checkpoint_resume_continues_bit_identically() {
         for _ in 0..100 {
             sac.act(&obs, ActMode::Explore, &mut act).unwrap();
             let st = env.step(&act, &mut next).unwrap();
-            sac.observe(&obs, &act, st.reward as f32, &next, st.terminated, st.truncated)
-                .unwrap();
+            sac.observe(
+                &obs,
+                &act,
+                st.reward as f32,
+                &next,
+                st.terminated,
+                st.truncated,
+            )
+            .unwrap();
             trace.push(act[0]);
             obs = next;
             if st.truncated {

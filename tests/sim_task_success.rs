@@ -12,7 +12,9 @@ use kcac::sim::{ScriptGoal, ScriptedController};
 use std::path::Path;
 
 fn plan(file: &str, curriculum: Option<&str>) -> Plan {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("curricula")
+        .join(file);
     compile_file(&path, curriculum).unwrap_or_else(|e| panic!("{file}: {e:?}"))
 }
 

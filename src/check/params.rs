@@ -370,7 +370,9 @@ impl Checker<'_> {
                     Some(k) => {
                         format!("did you mean `{k}`? The settings are physics_hz, skip_frame, action and action_rate")
                     }
-                    None => "the settings are physics_hz, skip_frame, action and action_rate".into(),
+                    None => {
+                        "the settings are physics_hz, skip_frame, action and action_rate".into()
+                    }
                 };
                 self.error(
                     "kcac::scene::unknown_key",
@@ -441,7 +443,10 @@ impl Checker<'_> {
                         format!("`{key}` is a whole number, found `{}`", w.name),
                         "not a number",
                     )
-                    .help = Some(format!("e.g. `{key} {}`", if key == "physics_hz" { 250 } else { 10 }));
+                    .help = Some(format!(
+                        "e.g. `{key} {}`",
+                        if key == "physics_hz" { 250 } else { 10 }
+                    ));
                     continue;
                 }
                 (ast::SettingValue::Number(n), "action_rate") => {
@@ -452,7 +457,10 @@ impl Checker<'_> {
                         self.range(
                             d.file,
                             n.span,
-                            &format!("`action_rate` is a number in (0, 100], found {}", n.num.text),
+                            &format!(
+                                "`action_rate` is a number in (0, 100], found {}",
+                                n.num.text
+                            ),
                         );
                     }
                     continue;
@@ -470,10 +478,7 @@ impl Checker<'_> {
                 None => self.range(
                     d.file,
                     value.span,
-                    &format!(
-                        "`{key}` is a whole number {what}, found {}",
-                        value.num.text
-                    ),
+                    &format!("`{key}` is a whole number {what}, found {}", value.num.text),
                 ),
             }
         }

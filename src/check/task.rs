@@ -296,7 +296,10 @@ impl Checker<'_> {
                                 "kcac::type::mismatch",
                                 file,
                                 s.expr.span,
-                                format!("a success metric is a Scalar or a condition, found {}", l.ty.name()),
+                                format!(
+                                    "a success metric is a Scalar or a condition, found {}",
+                                    l.ty.name()
+                                ),
                                 format!("this is {}", l.ty.name()),
                             )
                             .help = Some(

@@ -12,8 +12,8 @@ use crate::analysis::model::{At, CurriculumSpec, GenerateSpec, ParamsSpec, RuleS
 use crate::analysis::schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 use crate::analysis::similarity::{self, Metric, TaskVectors};
 use crate::num::Num;
-use crate::sim::ActionMode;
 use crate::reward::{Expr, RewardItem};
+use crate::sim::ActionMode;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComponentDecl {

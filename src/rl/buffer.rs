@@ -153,7 +153,13 @@ impl PendingSteps {
         } else {
             1.0 - gamma.powi(m as i32 - 1)
         };
-        buffer.push_discounted(&self.obs[..o], &self.act[..a], ret as f32, next_obs, done as f32);
+        buffer.push_discounted(
+            &self.obs[..o],
+            &self.act[..a],
+            ret as f32,
+            next_obs,
+            done as f32,
+        );
         self.obs.drain(..o);
         self.act.drain(..a);
         self.reward.remove(0);

@@ -377,7 +377,10 @@ impl Sac {
             let m = p.len();
             tensors.push(("pending.obs".into(), F32View::borrowed(vec![m, o], &p.obs)));
             tensors.push(("pending.act".into(), F32View::borrowed(vec![m, a], &p.act)));
-            tensors.push(("pending.reward".into(), F32View::borrowed(vec![m], &p.reward)));
+            tensors.push((
+                "pending.reward".into(),
+                F32View::borrowed(vec![m], &p.reward),
+            ));
         }
         save_tensors(
             &dir.join(CHECKPOINT_TENSORS),

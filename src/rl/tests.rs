@@ -86,7 +86,8 @@ fn check_update_gradients(mode: Kernels) {
         let obs = [next(), next(), next()];
         let act = [next() * 0.9, next() * 0.9];
         let nobs = [next(), next(), next()];
-        sac.observe(&obs, &act, next(), &nobs, i % 7 == 3, false).unwrap();
+        sac.observe(&obs, &act, next(), &nobs, i % 7 == 3, false)
+            .unwrap();
     }
     let actor0 = kernels::to_host(&sac.actor.flat_values().unwrap()).unwrap();
     let critic0 = kernels::to_host(&sac.critic.flat_values().unwrap()).unwrap();
@@ -253,7 +254,8 @@ fn n_step_transitions_sum_discounted_rewards_and_stop_at_episode_ends() {
     // One episode of 5 steps (rewards 1..5), truncated at the end.
     for t in 0..5 {
         let r = (t + 1) as f32;
-        sac.observe(&obs(t), &[0.1], r, &obs(t + 1), false, t == 4).unwrap();
+        sac.observe(&obs(t), &[0.1], r, &obs(t + 1), false, t == 4)
+            .unwrap();
         // Nothing is stored until 3 steps are pending; the episode's end flushes the rest.
         assert_eq!(sac.buffer.len(), [0, 0, 1, 2, 5][t], "after step {t}");
     }
@@ -269,14 +271,24 @@ fn n_step_transitions_sum_discounted_rewards_and_stop_at_episode_ends() {
     ];
     for (i, (o, r, next, done)) in want.iter().enumerate() {
         assert_eq!(b.obs[2 * i], *o as f32, "row {i}");
-        assert!((b.reward[i] - *r as f32).abs() < 1e-6, "row {i}: {}", b.reward[i]);
+        assert!(
+            (b.reward[i] - *r as f32).abs() < 1e-6,
+            "row {i}: {}",
+            b.reward[i]
+        );
         assert_eq!(b.next_obs[2 * i], *next as f32, "row {i}");
-        assert!((b.done[i] - *done as f32).abs() < 1e-6, "row {i}: {}", b.done[i]);
+        assert!(
+            (b.done[i] - *done as f32).abs() < 1e-6,
+            "row {i}: {}",
+            b.done[i]
+        );
     }
     assert!(sac.pending.is_empty());
     // A terminated episode stores done = 1 for every flushed step.
-    sac.observe(&obs(10), &[0.1], 1.0, &obs(11), false, false).unwrap();
-    sac.observe(&obs(11), &[0.1], 1.0, &obs(12), true, false).unwrap();
+    sac.observe(&obs(10), &[0.1], 1.0, &obs(11), false, false)
+        .unwrap();
+    sac.observe(&obs(11), &[0.1], 1.0, &obs(12), true, false)
+        .unwrap();
     assert_eq!(sac.buffer.len(), 7);
     assert_eq!(&sac.buffer.done[5..7], &[1.0, 1.0]);
     assert!((sac.buffer.reward[5] - 1.5).abs() < 1e-6);
@@ -285,7 +297,8 @@ fn n_step_transitions_sum_discounted_rewards_and_stop_at_episode_ends() {
 #[test]
 fn one_step_is_the_plain_transition() {
     let mut sac = nstep_learner(1, 0.9);
-    sac.observe(&[1.0, 2.0], &[0.5], 3.0, &[4.0, 5.0], false, false).unwrap();
+    sac.observe(&[1.0, 2.0], &[0.5], 3.0, &[4.0, 5.0], false, false)
+        .unwrap();
     assert_eq!(sac.buffer.len(), 1);
     assert_eq!((sac.buffer.reward[0], sac.buffer.done[0]), (3.0, 0.0));
     assert!(sac.pending.is_empty());
@@ -297,8 +310,15 @@ fn pending_steps_survive_a_checkpoint() {
     let _ = std::fs::remove_dir_all(&dir);
     let mut a = nstep_learner(4, 0.9);
     for t in 0..2 {
-        a.observe(&[t as f32, 1.0], &[0.2], 1.0, &[t as f32 + 1.0, 1.0], false, false)
-            .unwrap();
+        a.observe(
+            &[t as f32, 1.0],
+            &[0.2],
+            1.0,
+            &[t as f32 + 1.0, 1.0],
+            false,
+            false,
+        )
+        .unwrap();
     }
     assert_eq!(a.pending.len(), 2);
     a.save_checkpoint(&dir).unwrap();
@@ -306,7 +326,8 @@ fn pending_steps_survive_a_checkpoint() {
     b.load_checkpoint(&dir).unwrap();
     assert_eq!(b.pending, a.pending);
     for s in [&mut a, &mut b] {
-        s.observe(&[2.0, 1.0], &[0.2], 1.0, &[3.0, 1.0], false, true).unwrap();
+        s.observe(&[2.0, 1.0], &[0.2], 1.0, &[3.0, 1.0], false, true)
+            .unwrap();
     }
     assert_eq!(a.buffer, b.buffer);
     let _ = std::fs::remove_dir_all(&dir);

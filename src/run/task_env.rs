@@ -4,9 +4,9 @@
 use crate::env::{validate_action, Env, EnvError, Step};
 use crate::plan::{Placement, Plan, Task};
 use crate::reward::{Entity, Expr, Frames, Observables, RewardProgram, Value};
+use crate::sim::action::{self, ActionMode};
 use crate::sim::layout::{CubePose, Layout, BLOCK_SIZE, IDENTITY};
 use crate::sim::robot::{self, JOINTS};
-use crate::sim::action::{self, ActionMode};
 use crate::sim::{write_observation, SimConfig, World, OBS_DIM};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -300,11 +300,20 @@ impl TaskEnv {
 
     /// One step with an action in the benchmark's `joint_positions` mode, whatever the
     /// plan's action mode (the scripted and hold policies command joint targets).
-    pub fn step_joint_positions(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+    pub fn step_joint_positions(
+        &mut self,
+        action: &[f32],
+        obs: &mut [f32],
+    ) -> Result<Step, EnvError> {
         self.step_in(ActionMode::JointPositions, action, obs)
     }
 
-    fn step_in(&mut self, mode: ActionMode, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+    fn step_in(
+        &mut self,
+        mode: ActionMode,
+        action: &[f32],
+        obs: &mut [f32],
+    ) -> Result<Step, EnvError> {
         if !self.running {
             return Err(EnvError::NotRunning);
         }

@@ -179,7 +179,8 @@ mod tests {
         for mode in [ActionMode::JointDeltas, ActionMode::TipDeltas] {
             let t = joint_targets(mode, None, &[0.0; JOINTS], &q, &tips, 0.04);
             for i in 0..FINGERS {
-                let hold = robot::gravity_torques(i, [q[3 * i], q[3 * i + 1], q[3 * i + 2]], GRAVITY);
+                let hold =
+                    robot::gravity_torques(i, [q[3 * i], q[3 * i + 1], q[3 * i + 2]], GRAVITY);
                 for j in 0..3 {
                     let want = q[3 * i + j] - hold[j] / robot::KP[j];
                     assert!((t[3 * i + j] - want).abs() < 1e-6, "{mode:?} {i} {j}");
@@ -195,7 +196,14 @@ mod tests {
         let mut action = [0.0f32; JOINTS];
         action[2] = 1.0; // finger 0 up
         action[3] = -1.0; // finger 1 toward -x
-        let t = joint_targets(ActionMode::TipDeltas, Some(TIP_SPEED), &action, &q, &tips, dt);
+        let t = joint_targets(
+            ActionMode::TipDeltas,
+            Some(TIP_SPEED),
+            &action,
+            &q,
+            &tips,
+            dt,
+        );
         // Undo the gravity offset to find where the IK aimed.
         for i in 0..2 {
             let seed = [q[3 * i], q[3 * i + 1], q[3 * i + 2]];
