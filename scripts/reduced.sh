@@ -2,44 +2,52 @@
 # The reduced-scale reproduction of docs/results.md, every experiment in turn, resumable:
 # an interrupted run continues where it stopped (`kcacc run --resume`), a finished one is
 # skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c
-# (default: all). Results go to runs/reduced/<curriculum>; reports to runs/reduced/report_*.
+# (default: ladder a b c; the levers are what chose the profile). Runs go to
+# runs/reduced/<curriculum>. JOBS seeds train at once (default 3: every seed of an arm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 KCACC=${KCACC:-target/release/kcacc}
 OUT=${OUT:-runs/reduced}
-JOBS=${JOBS:-2}
+JOBS=${JOBS:-3}
 mkdir -p "$OUT"
 
 arm() { # FILE CURRICULUM
     "$KCACC" run "curricula/$1" -c "$2" --out "$OUT/$2" --jobs "$JOBS" --resume -q
 }
 
-groups=("$@")
-[ ${#groups[@]} -eq 0 ] && groups=(ladder levers a b c)
-for g in "${groups[@]}"; do
-    case "$g" in
-    ladder)
-        for t in reach grasp lift pick stack; do arm reduced.kcac "ladder_$t"; done ;;
-    levers)
-        arm lever_joint_positions.kcac lever_reach_joint_positions
-        arm lever_joint_deltas.kcac lever_reach_joint_deltas
-        arm lever_83hz.kcac lever_reach_83hz
-        arm reduced.kcac lever_reach_half_updates
-        arm lever_slow_tips.kcac lever_reach_slow_tips
-        arm lever_slow_tips.kcac lever_grasp_slow_tips
-        arm reduced.kcac lever_reach_nstep
-        arm reduced.kcac lever_grasp_nstep ;;
-    a)
-        arm reduced.kcac a_stack_eq3
-        arm reduced.kcac a_stack_eq1 ;;
-    b)
-        arm reduced.kcac b_pick_direct
-        "$KCACC" sweep curricula/reduced.kcac b_grid --local --jobs "$JOBS" --out "$OUT/b_grid" ;;
-    c)
-        arm reduced.kcac a_stack_eq3
-        arm reduced.kcac c_pick_stack
-        arm reduced.kcac c_grasp_pick_stack
-        arm reduced.kcac c_rules ;;
-    *) echo "unknown group $g (ladder, levers, a, b, c)" >&2; exit 2 ;;
-    esac
-done
+main() {
+    local groups=("$@")
+    [ ${#groups[@]} -eq 0 ] && groups=(ladder a b c)
+    for g in "${groups[@]}"; do
+        case "$g" in
+        ladder)
+            for t in reach grasp lift pick stack; do arm reduced.kcac "ladder_$t"; done ;;
+        levers)
+            arm lever_fast_tips.kcac lever_reach_fast_tips
+            arm lever_fast_tips.kcac lever_grasp_fast_tips
+            arm lever_joint_positions.kcac lever_reach_joint_positions
+            arm lever_joint_deltas.kcac lever_reach_joint_deltas
+            arm lever_83hz.kcac lever_reach_83hz
+            arm lever_half_updates.kcac lever_reach_half_updates
+            arm lever_slow_tips.kcac lever_reach_slow_tips
+            arm lever_slow_tips.kcac lever_grasp_slow_tips
+            arm lever_slow_tips.kcac lever_reach_nstep
+            arm lever_slow_tips.kcac lever_grasp_nstep ;;
+        a)
+            arm reduced.kcac ladder_stack
+            arm reduced.kcac a_stack_eq1 ;;
+        b)
+            arm reduced.kcac ladder_pick
+            "$KCACC" sweep curricula/reduced.kcac b_grid --local --jobs "$JOBS" --out "$OUT/b_grid" ;;
+        c)
+            arm reduced.kcac ladder_stack
+            arm reduced.kcac c_pick_stack
+            arm reduced.kcac c_grasp_pick_stack
+            arm reduced.kcac c_rules ;;
+        *) echo "unknown group $g (ladder, levers, a, b, c)" >&2; exit 2 ;;
+        esac
+    done
+}
+
+# The whole script is read before anything runs (editing it mid-run cannot change a run).
+main "$@"; exit

@@ -187,7 +187,8 @@ fn bad_inputs_are_clear_errors() {
 }
 
 /// A run directory written by hand: `pre` pre-training episodes of `reach` (success 0), then
-/// per seed the target stage `place`'s success values.
+/// per seed the target stage `place`'s success values; 6 steps and 0.5 s per episode,
+/// episode e at `env_steps` 6e and `elapsed_s` e.
 fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
     let mut plan = three_stage_plan(6);
     plan.curriculum = curriculum.into();
@@ -206,7 +207,7 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
         let seed_dir = dir.join(format!("seed_{seed}"));
         fs::create_dir_all(&seed_dir).unwrap();
         let mut csv = String::from(
-            "seed,stage,task,stage_episode,episode,env_steps,steps,return,success,ended,elapsed_s\n",
+            "seed,stage,task,stage_episode,episode,env_steps,steps,return,success,ended,wall_s,elapsed_s\n",
         );
         let rows = (0..pre)
             .map(|_| (1, "reach", 0.0))
@@ -216,7 +217,7 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
             stage_episode[stage] += 1;
             let e = i + 1;
             csv.push_str(&format!(
-                "{seed},{stage},{task},{},{e},{},6,{success},{success},time_limit,{e}.0\n",
+                "{seed},{stage},{task},{},{e},{},6,{success},{success},time_limit,0.5,{e}.0\n",
                 stage_episode[stage],
                 6 * e
             ));
@@ -228,6 +229,163 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
         )
         .unwrap();
     }
+}
+
+/// Per seed, `evals.csv` of a run written by [`write_run`] with `pre` pre-training episodes:
+/// one round of two episodes at the end of pre-training (solved: it must not count), then
+/// one after every 5th target episode, the round's episodes solved as `solved` says.
+fn write_evals(dir: &Path, pre: u32, solved: &[Vec<usize>]) {
+    for (seed, rounds) in solved.iter().enumerate() {
+        let mut csv = String::from(
+            "seed,stage,task,stage_episode,episode,env_steps,eval,eval_episode,steps,return,success,wall_s\n",
+        );
+        let pre_round = (pre > 0).then_some((1, "reach", pre, pre, 2));
+        let target = rounds
+            .iter()
+            .enumerate()
+            .map(|(k, &s)| (2, "place", 5 * (k as u32 + 1), pre + 5 * (k as u32 + 1), s));
+        for (round, (stage, task, stage_episode, episode, s)) in
+            pre_round.into_iter().chain(target).enumerate()
+        {
+            for j in 0..2 {
+                let success = if j < s { 1.0 } else { 0.0 };
+                csv.push_str(&format!(
+                    "{seed},{stage},{task},{stage_episode},{episode},{},{},{j},6,{success},{success},0.1\n",
+                    6 * episode,
+                    round + 1
+                ));
+            }
+        }
+        fs::write(dir.join(format!("seed_{seed}/evals.csv")), csv).unwrap();
+    }
+}
+
+#[test]
+fn learnability_counts_target_stage_steps_censoring_and_budgets() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("ladder");
+    // 4 pre-training episodes (24 steps), then 30, 30 and 20 target episodes of 6 steps.
+    write_run(
+        &run,
+        "ladder",
+        4,
+        &[vec![0.0; 30], vec![0.0; 30], vec![0.0; 20]],
+    );
+    // Rounds at 30, 60, … target-stage steps. Seed 0 first solves at round 2 (60 target
+    // steps, 84 in all), seed 1 at round 4 (120, 144); seed 2 never does.
+    write_evals(
+        &run,
+        4,
+        &[
+            vec![0, 2, 2, 2, 2, 2],
+            vec![0, 0, 0, 1, 1, 2],
+            vec![0, 0, 0, 0],
+        ],
+    );
+    let out = dir.path().join("report");
+    let mut opts = ReportOptions::new(&out);
+    opts.budgets = Some(vec![150, 60, 200]);
+    let r = report::report(&[run.clone()], &opts).unwrap();
+    let l = &r.learnability[0];
+    assert_eq!(l.budgets, vec![60, 150, 200]);
+    let firsts: Vec<(Option<u64>, Option<u64>)> = l
+        .seeds
+        .iter()
+        .map(|s| (s.first_solved, s.first_solved_total))
+        .collect();
+    assert_eq!(
+        firsts,
+        vec![(Some(60), Some(84)), (Some(120), Some(144)), (None, None)]
+    );
+    let f = l.first_solved;
+    assert_eq!(
+        (f.reached, f.seeds, f.mean, f.median),
+        (2, 3, Some(90.0), Some(120.0))
+    );
+    let t = l.first_solved_total;
+    assert_eq!((t.mean, t.median), (Some(114.0), Some(144.0)));
+    // At 60: the rounds at 30 and 60 (2 of 4, 0, 0 solved). At 150: seed 2 trained only
+    // 120 target-stage steps and is left out; 8 of 10 and 2 of 10. At 200: nobody.
+    let rates: Vec<Vec<Option<f64>>> = l.seeds.iter().map(|s| s.at_budget.clone()).collect();
+    assert_eq!(
+        rates,
+        vec![
+            vec![Some(0.5), Some(0.8), None],
+            vec![Some(0.0), Some(0.2), None],
+            vec![Some(0.0), None, None]
+        ]
+    );
+    let at60 = l.at_budget[0].unwrap();
+    assert!(
+        (at60.estimate - 1.0 / 6.0).abs() < 1e-12 && at60.n == 3,
+        "{at60:?}"
+    );
+    let at150 = l.at_budget[1].unwrap();
+    assert!(
+        (at150.estimate - 0.6).abs() < 1e-12 && at150.n == 2,
+        "{at150:?}"
+    );
+    assert!(l.at_budget[2].is_none());
+    // 6 steps per 0.5 s; 30 s and 20 s of target stage after 4 s of pre-training.
+    let sps = l.steps_per_s.unwrap();
+    assert_eq!((sps.mean, sps.n), (12.0, 3));
+    assert!((l.wall_s.unwrap().mean - 25.0).abs() < 1e-12);
+
+    let md = fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("\n## Learnability\n"), "{md}");
+    assert!(
+        md.contains(
+            "| first solved eval (target-stage steps) | first solved eval (total steps) | \
+             eval success @ 60 [95 % CI] | eval success @ 150 [95 % CI] | eval success @ 200 \
+             [95 % CI] | target-stage wall time (elapsed) | steps/s (Σ steps / Σ wall_s) |"
+        ),
+        "{md}"
+    );
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| ladder | 3 | 2 of 3 seeds"))
+        .unwrap_or_else(|| panic!("{md}"));
+    assert!(
+        row.starts_with(
+            "| ladder | 3 | 2 of 3 seeds, mean 90, median 120 | 2 of 3 seeds, mean 114, median 144 | 0.17 ["
+        ),
+        "{row}"
+    );
+    assert!(row.contains("] (n=2) | — | 25.0s | 12 ± 0 |"), "{row}");
+    assert!(
+        md.contains("| ladder | 2 | 120 | — | — | 0.00 | — | — | 20.0s | 12 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| ladder | 0 | 180 | 60 | 84 | 0.50 | 0.80 | — | 30.0s | 12 |"),
+        "{md}"
+    );
+
+    // comparison.csv: the old columns first, the new ones appended.
+    let mut rows = csv::Reader::from_path(out.join("comparison.csv")).unwrap();
+    let headers = rows.headers().unwrap().clone();
+    assert_eq!(headers.get(16), Some("dir"));
+    assert_eq!(headers.get(17), Some("first_solved_reached"));
+    assert_eq!(headers.iter().last(), Some("eval_success_at_200_n"));
+    let rec = rows.records().next().unwrap().unwrap();
+    let get = |col: &str| {
+        rec.get(headers.iter().position(|h| h == col).unwrap())
+            .unwrap()
+    };
+    assert_eq!(get("first_solved_reached"), "2");
+    assert_eq!(get("first_solved_steps_mean"), "90.0");
+    assert_eq!(get("first_solved_steps_median"), "120.0");
+    assert_eq!(get("first_solved_total_steps_median"), "144.0");
+    assert_eq!(get("target_steps_per_s_mean"), "12.0");
+    assert_eq!(get("eval_success_at_150_mean"), "0.5");
+    assert_eq!(get("eval_success_at_150_n"), "2");
+    assert_eq!(get("eval_success_at_200_mean"), "");
+    assert_eq!(get("eval_success_at_200_n"), "0");
+
+    // By default: quarters of the shortest seed's 120 target-stage steps.
+    let r = report::report(&[run], &ReportOptions::new(&out)).unwrap();
+    assert_eq!(r.learnability[0].budgets, vec![30, 60, 90, 120]);
+    assert!(r.markdown.contains("eval success @ 120 [95 % CI]"));
 }
 
 /// Arm `fast`: 4 pre-training episodes, then 30 target episodes that fail 2, 3, 4 times
@@ -387,6 +545,18 @@ fn the_cli_prints_claims_against_the_chosen_baseline() {
         "{}",
         text(&o)
     );
+
+    let o = run(&["--budgets", "60,120"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        stdout(&o).contains("\n## Learnability\n")
+            && stdout(&o).contains("eval success @ 120 [95 % CI] |"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&["--budgets", "60,0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("positive"), "{}", text(&o));
 
     let o = run(&["--compare", "nobody"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));

@@ -155,7 +155,7 @@ fn the_slurm_files_are_pinned() {
     let dir = tmp.path().join("sweep");
     let o = kcacc(&[
         "sweep",
-        "curricula/sweeps.kcac",
+        "curricula/quickstart.kcac",
         "quick_grid",
         "--slurm",
         dir.to_str().unwrap(),
@@ -223,7 +223,7 @@ fn bad_input_gets_a_clear_error() {
     let dir = tmp.path().join("s");
     let o = kcacc(&[
         "sweep",
-        "curricula/sweeps.kcac",
+        "curricula/quickstart.kcac",
         "quick_grid",
         "--slurm",
         dir.to_str().unwrap(),
@@ -238,11 +238,11 @@ fn bad_input_gets_a_clear_error() {
     );
     assert!(!dir.exists());
     // A mode is required, and options belong to theirs.
-    let o = kcacc(&["sweep", "curricula/sweeps.kcac", "quick_grid"]);
+    let o = kcacc(&["sweep", "curricula/quickstart.kcac", "quick_grid"]);
     assert_eq!(o.status.code(), Some(2));
     let o = kcacc(&[
         "sweep",
-        "curricula/sweeps.kcac",
+        "curricula/quickstart.kcac",
         "quick_grid",
         "--list",
         "--jobs",

@@ -94,7 +94,6 @@ fn the_sweeps_in_curricula_check_clean_and_reach_the_model() {
             "pick_stack_grid",
             "three_stage_grid",
             "rules_grid",
-            "quick_grid"
         ]
     );
     let s = p.sweep("grasp_stack_grid").unwrap();
@@ -120,6 +119,8 @@ fn the_sweeps_in_curricula_check_clean_and_reach_the_model() {
     let spec = kcac::sweep::spec_of(s);
     assert_eq!(spec.points().len(), 9);
     assert_eq!(spec.axes[0].at.line, s.axes[0].loc.line);
+    let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula/quickstart.kcac");
+    let p = check::load_program(&quick).unwrap_or_else(|_| panic!("quickstart.kcac checks"));
     let q = p.sweep("quick_grid").unwrap();
     assert_eq!(q.seeds.as_ref().map(|s| s.values.clone()), Some(vec![0, 1]));
 }
