@@ -92,3 +92,16 @@ fn a_grasp_that_lifts_or_stacks_is_not_a_grasp() {
     let held = episode_success(&plan, "pick", Some(ScriptGoal::Grasp), 0);
     assert!(!solved(&plan, "pick", held), "success {held}");
 }
+
+#[test]
+fn reduced_profile_tasks_fail_when_idle_and_pass_when_scripted() {
+    // 25 Hz, fingertip-displacement actions, 4-8 s episodes: the scripted jobs still fit.
+    let plan = plan("reduced.kcac", Some("ladder_reach"));
+    let jobs: Vec<(String, ScriptGoal)> = JOBS
+        .iter()
+        .map(|(t, g)| (format!("{t}_r"), *g))
+        .chain([("stack_gated_r".to_string(), ScriptGoal::Stack)])
+        .collect();
+    let jobs: Vec<(&str, ScriptGoal)> = jobs.iter().map(|(t, g)| (t.as_str(), *g)).collect();
+    check_tasks(&plan, &jobs);
+}
