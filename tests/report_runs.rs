@@ -322,14 +322,14 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     );
     let at150 = l.at_budget[1].unwrap();
     assert!(
-        (at150.estimate - 0.6).abs() < 1e-12 && at150.n == 2,
+        (at150.estimate - 0.5).abs() < 1e-12 && at150.n == 2,
         "{at150:?}"
     );
     assert!(l.at_budget[2].is_none());
-    // 6 steps per 0.5 s; 30 s and 20 s of target stage after 4 s of pre-training.
+    // 6 steps per 0.5 s; 30, 30 and 20 s of target stage after 4 s of pre-training.
     let sps = l.steps_per_s.unwrap();
     assert_eq!((sps.mean, sps.n), (12.0, 3));
-    assert!((l.wall_s.unwrap().mean - 25.0).abs() < 1e-12);
+    assert!((l.wall_s.unwrap().mean - 80.0 / 3.0).abs() < 1e-12);
 
     let md = fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(md.contains("\n## Learnability\n"), "{md}");
@@ -351,7 +351,7 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
         ),
         "{row}"
     );
-    assert!(row.contains("] (n=2) | — | 25.0s | 12 ± 0 |"), "{row}");
+    assert!(row.contains("] (n=2) | — | 26.7s | 12 ± 0 |"), "{row}");
     assert!(
         md.contains("| ladder | 2 | 120 | — | — | 0.00 | — | — | 20.0s | 12 |"),
         "{md}"

@@ -1,6 +1,7 @@
-//! `kcacc report RUN_DIR... [--out DIR] [--threshold F] [--compare LABEL]`: plots, tables,
-//! `comparison.csv` and claim lines (in `summary.md`, printed) from run directories. A sweep
-//! directory (`kcacc sweep --local` or `--slurm`) stands for its grid points.
+//! `kcacc report RUN_DIR... [--out DIR] [--threshold F] [--compare LABEL] [--budgets B,...]`:
+//! plots, tables, `comparison.csv`, claim lines and the learnability figures (in
+//! `summary.md`, printed) from run directories. A sweep directory (`kcacc sweep --local` or
+//! `--slurm`) stands for its grid points.
 
 use kcac::report::{self, Band, ReportOptions};
 use kcac::sweep::layout::SweepDir;
@@ -41,6 +42,21 @@ pub struct Args {
     /// table) or its directory [default: the first run].
     #[arg(long, value_name = "BASELINE_LABEL")]
     pub compare: Option<String>,
+    /// Budgets of target-stage environment steps, a comma list (e.g. 10000,20000,30000,60000),
+    /// at which `## Learnability` gives the evaluation success of the last 10 evaluation
+    /// rounds [default: 1/4, 1/2, 3/4 and all of the shortest seed's target-stage steps,
+    /// rounded to a multiple of 1000].
+    #[arg(long, value_name = "STEPS,...", value_delimiter = ',', value_parser = budget)]
+    pub budgets: Option<Vec<u64>>,
+}
+
+fn budget(s: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(b) if b > 0 => Ok(b),
+        _ => Err(format!(
+            "`{s}` is not a positive number of environment steps"
+        )),
+    }
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
@@ -109,6 +125,7 @@ pub fn run(args: Args) -> ExitCode {
         },
         threshold: args.threshold,
         baseline: args.compare.clone(),
+        budgets: args.budgets.clone(),
     };
     match report::report(&runs, &opts) {
         Ok(r) => {

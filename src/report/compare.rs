@@ -3,6 +3,7 @@
 //! episodes to the threshold, each with a bootstrap interval over seeds; per arm against a
 //! baseline, one claim line with the intervals of the differences and a verdict.
 
+use super::learnability::Learnability;
 use super::stats::{self, Interval, Verdict};
 use super::summary::{CurriculumSummary, MeanStd};
 use super::ReportError;
@@ -223,65 +224,109 @@ pub fn claims(summaries: &[CurriculumSummary], baseline: usize) -> Vec<Claim> {
         .collect()
 }
 
-/// One row of `comparison.csv`.
+/// One field of `comparison.csv`, written as csv's serializer writes the value (`1.0`,
+/// `true`, empty for `None`).
 #[derive(Debug, serde::Serialize)]
-struct Row<'a> {
-    label: &'a str,
-    seeds: usize,
-    final_mean: Option<f64>,
-    final_lo: Option<f64>,
-    final_hi: Option<f64>,
-    auc_mean: Option<f64>,
-    auc_lo: Option<f64>,
-    auc_hi: Option<f64>,
-    reached: usize,
-    episodes_reached_mean: Option<f64>,
-    episodes_mean: Option<f64>,
-    episodes_lo: Option<f64>,
-    episodes_hi: Option<f64>,
-    /// The episodes' mean and interval are lower bounds (some seed never reached it).
-    episodes_lower_bound: bool,
-    window: u32,
-    threshold: f64,
-    dir: String,
+#[serde(untagged)]
+enum Cell {
+    Text(String),
+    Count(u64),
+    Number(Option<f64>),
+    Flag(bool),
 }
 
-/// `comparison.csv`: one row per arm.
+/// An interval's estimate, lower and upper end.
+fn interval_cells(ci: &Option<Interval>) -> [Cell; 3] {
+    [
+        Cell::Number(ci.map(|c| c.estimate)),
+        Cell::Number(ci.map(|c| c.lo)),
+        Cell::Number(ci.map(|c| c.hi)),
+    ]
+}
+
+/// The columns of `comparison.csv` before the per-budget ones.
+const COLUMNS: [&str; 24] = [
+    "label",
+    "seeds",
+    "final_mean",
+    "final_lo",
+    "final_hi",
+    "auc_mean",
+    "auc_lo",
+    "auc_hi",
+    "reached",
+    "episodes_reached_mean",
+    "episodes_mean",
+    "episodes_lo",
+    "episodes_hi",
+    // The episodes' mean and interval are lower bounds (some seed never reached it).
+    "episodes_lower_bound",
+    "window",
+    "threshold",
+    "dir",
+    // Learnability (target stage): seeds with a solved evaluation episode, the mean over
+    // them and the median with censored seeds as +∞ of its target-stage and total steps.
+    "first_solved_reached",
+    "first_solved_steps_mean",
+    "first_solved_steps_median",
+    "first_solved_total_steps_mean",
+    "first_solved_total_steps_median",
+    "target_wall_s_mean",
+    "target_steps_per_s_mean",
+];
+
+/// `comparison.csv`: one row per arm; then per budget B (target-stage environment steps)
+/// `eval_success_at_B_mean`, `_lo`, `_hi`, `_n`.
 pub fn write_csv(
     path: &Path,
-    arms: &[(ArmStats, &CurriculumSummary, PathBuf)],
+    arms: &[(ArmStats, &CurriculumSummary, PathBuf, &Learnability)],
 ) -> Result<(), ReportError> {
     let io = |source: std::io::Error| ReportError::Io {
         path: path.to_path_buf(),
         source,
     };
-    let mut w = csv::Writer::from_path(path).map_err(|e| io(e.into()))?;
-    for (a, s, dir) in arms {
-        let part =
-            |ci: &Option<Interval>| (ci.map(|c| c.estimate), ci.map(|c| c.lo), ci.map(|c| c.hi));
-        let (final_mean, final_lo, final_hi) = part(&a.final_success);
-        let (auc_mean, auc_lo, auc_hi) = part(&a.auc);
-        let (episodes_mean, episodes_lo, episodes_hi) = part(&a.total);
-        w.serialize(Row {
-            label: &a.label,
-            seeds: a.seeds,
-            final_mean,
-            final_lo,
-            final_hi,
-            auc_mean,
-            auc_lo,
-            auc_hi,
-            reached: a.reached,
-            episodes_reached_mean: a.total_reached.map(|m| m.mean),
-            episodes_mean,
-            episodes_lo,
-            episodes_hi,
-            episodes_lower_bound: a.censored,
-            window: s.window,
-            threshold: s.threshold,
-            dir: dir.display().to_string(),
-        })
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_path(path)
         .map_err(|e| io(e.into()))?;
+    let mut header: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
+    // Every run has the report's budgets.
+    if let Some((_, _, _, l)) = arms.first() {
+        for b in &l.budgets {
+            for part in ["mean", "lo", "hi", "n"] {
+                header.push(format!("eval_success_at_{b}_{part}"));
+            }
+        }
+    }
+    w.write_record(&header).map_err(|e| io(e.into()))?;
+    for (a, s, dir, l) in arms {
+        let num = Cell::Number;
+        let mut row = vec![Cell::Text(a.label.clone()), Cell::Count(a.seeds as u64)];
+        row.extend(interval_cells(&a.final_success));
+        row.extend(interval_cells(&a.auc));
+        row.extend([
+            Cell::Count(a.reached as u64),
+            num(a.total_reached.map(|m| m.mean)),
+        ]);
+        row.extend(interval_cells(&a.total));
+        row.extend([
+            Cell::Flag(a.censored),
+            Cell::Count(u64::from(s.window)),
+            num(Some(s.threshold)),
+            Cell::Text(dir.display().to_string()),
+            Cell::Count(l.first_solved.reached as u64),
+            num(l.first_solved.mean),
+            num(l.first_solved.median),
+            num(l.first_solved_total.mean),
+            num(l.first_solved_total.median),
+            num(l.wall_s.map(|m| m.mean)),
+            num(l.steps_per_s.map(|m| m.mean)),
+        ]);
+        for ci in &l.at_budget {
+            row.extend(interval_cells(ci));
+            row.push(Cell::Count(ci.map_or(0, |c| c.n as u64)));
+        }
+        w.serialize(&row).map_err(|e| io(e.into()))?;
     }
     w.flush().map_err(io)
 }

@@ -3,9 +3,12 @@
 //! whole-curriculum view with stage boundaries, and markdown tables with the paper's
 //! "60 + 900 + 540 = 1500 episodes" accounting, and the comparison between curricula:
 //! final success, area under the success curve and total episodes to the threshold with
-//! bootstrap intervals over seeds, and one claim line per curriculum against a baseline.
+//! bootstrap intervals over seeds, and one claim line per curriculum against a baseline;
+//! and the learnability figures (steps to the first solved evaluation, evaluation success at
+//! fixed step budgets, wall time and throughput of the target stage).
 
 mod compare;
+mod learnability;
 mod plot;
 mod read;
 pub mod stats;
@@ -13,6 +16,10 @@ mod summary;
 mod table;
 
 pub use compare::{arm_stats, claim, claims, ArmStats, Claim, Difference};
+pub use learnability::{
+    default_budgets, learnability, target_steps, Censored, Learnability, SeedLearnability,
+    RECENT_EVALS,
+};
 pub use plot::{Curve, Figure};
 pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
 pub use stats::{Interval, Verdict};
@@ -44,6 +51,8 @@ pub enum ReportError {
     NoRuns,
     #[error("the threshold {0} is not a fraction of episodes solved (0 to 1)")]
     BadThreshold(f64),
+    #[error("a budget of target-stage environment steps must be positive")]
+    BadBudget,
     #[error("no run labelled `{label}` to compare against; the runs are: {labels}")]
     UnknownBaseline { label: String, labels: String },
 }
@@ -76,6 +85,9 @@ pub struct ReportOptions {
     /// The label (or run directory) of the run the others are compared against; default:
     /// the first.
     pub baseline: Option<String>,
+    /// Target-stage environment steps at which the `## Learnability` section gives the
+    /// recent evaluation success rate; default: [`default_budgets`].
+    pub budgets: Option<Vec<u64>>,
 }
 
 impl ReportOptions {
@@ -87,6 +99,7 @@ impl ReportOptions {
             band: Band::Std,
             threshold: DEFAULT_THRESHOLD,
             baseline: None,
+            budgets: None,
         }
     }
 }
@@ -101,6 +114,8 @@ pub struct Report {
     pub arms: Vec<ArmStats>,
     /// Every run but the baseline against it (empty for one run).
     pub claims: Vec<Claim>,
+    /// Per run, in order: the `## Learnability` figures.
+    pub learnability: Vec<Learnability>,
 }
 
 /// The default report directory: `RUN_DIR/report` for one run, `./report` for several.
@@ -345,6 +360,9 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
     if !(0.0..=1.0).contains(&opts.threshold) {
         return Err(ReportError::BadThreshold(opts.threshold));
     }
+    if opts.budgets.as_ref().is_some_and(|b| b.contains(&0)) {
+        return Err(ReportError::BadBudget);
+    }
     let runs: Vec<RunData> = dirs.iter().map(|d| read_run(d)).collect::<Result<_, _>>()?;
     let labels = labels(&runs);
     let baseline = match &opts.baseline {
@@ -435,6 +453,17 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         .collect();
     let arms: Vec<ArmStats> = summaries.iter().map(arm_stats).collect();
     let claims = claims(&summaries, baseline);
+    let mut budgets = opts
+        .budgets
+        .clone()
+        .unwrap_or_else(|| default_budgets(&runs));
+    budgets.sort_unstable();
+    budgets.dedup();
+    let learn: Vec<Learnability> = runs
+        .iter()
+        .zip(&labels)
+        .map(|(r, l)| learnability(r, l, &budgets))
+        .collect();
     let csv_path = opts.out.join("comparison.csv");
     compare::write_csv(
         &csv_path,
@@ -442,13 +471,14 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
             .iter()
             .zip(&summaries)
             .zip(&runs)
-            .map(|((a, s), r)| (a.clone(), s, r.dir.clone()))
+            .zip(&learn)
+            .map(|(((a, s), r), l)| (a.clone(), s, r.dir.clone(), l))
             .collect::<Vec<_>>(),
     )?;
     files.push(csv_path);
     let pairs: Vec<(RunData, CurriculumSummary)> =
         runs.into_iter().zip(summaries.iter().cloned()).collect();
-    let markdown = table::markdown(&pairs, &arms, &claims, &plot_names);
+    let markdown = table::markdown(&pairs, &arms, &claims, &learn, &plot_names);
     let md_path = opts.out.join("summary.md");
     std::fs::write(&md_path, &markdown).map_err(|source| ReportError::Io {
         path: md_path.clone(),
@@ -461,6 +491,7 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         summaries,
         arms,
         claims,
+        learnability: learn,
     })
 }
 

@@ -49,9 +49,14 @@ pub struct EpisodeRec {
     pub stage: usize,
     pub stage_episode: u32,
     pub episode: u64,
+    /// Environment steps of the seed (all stages) after this episode.
     pub env_steps: u64,
+    /// Environment steps of this episode.
+    pub steps: u64,
     pub episode_return: f64,
     pub success: f64,
+    /// Seconds of this episode (NaN where the log has no `wall_s` column).
+    pub wall_s: f64,
     pub elapsed_s: f64,
 }
 
@@ -59,6 +64,8 @@ pub struct EpisodeRec {
 pub struct EvalRec {
     pub stage: usize,
     pub stage_episode: u32,
+    /// Training environment steps of the seed (all stages) when the evaluation ran.
+    pub env_steps: u64,
     pub eval: u32,
     pub success: f64,
     pub episode_return: f64,
@@ -211,8 +218,13 @@ fn complete_lines(path: &Path) -> Result<String, ReportError> {
     Ok(text)
 }
 
-/// Rows of a CSV log by column name.
-fn read_rows(path: &Path, required: &[&str]) -> Result<Vec<Vec<f64>>, ReportError> {
+/// Rows of a CSV log by column name: the `required` ones, then the `optional` ones (NaN
+/// where the log lacks the column).
+fn read_rows(
+    path: &Path,
+    required: &[&str],
+    optional: &[&str],
+) -> Result<Vec<Vec<f64>>, ReportError> {
     let text = complete_lines(path)?;
     let mut reader = csv::Reader::from_reader(text.as_bytes());
     let bad = |line: u64, message: String| ReportError::Csv {
@@ -221,24 +233,31 @@ fn read_rows(path: &Path, required: &[&str]) -> Result<Vec<Vec<f64>>, ReportErro
         message,
     };
     let headers = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
-    let index: Vec<usize> = required
+    let mut index: Vec<Option<usize>> = required
         .iter()
         .map(|c| {
             headers
                 .iter()
                 .position(|h| h == *c)
+                .map(Some)
                 .ok_or_else(|| bad(1, format!("no column `{c}`")))
         })
         .collect::<Result<_, _>>()?;
+    index.extend(
+        optional
+            .iter()
+            .map(|c| headers.iter().position(|h| h == *c)),
+    );
+    let names: Vec<&str> = required.iter().chain(optional).copied().collect();
     let mut rows = Vec::new();
     for (i, rec) in reader.records().enumerate() {
         let line = i as u64 + 2;
         let rec = rec.map_err(|e| bad(line, e.to_string()))?;
         let row = index
             .iter()
-            .zip(required)
+            .zip(&names)
             .map(|(&j, name)| {
-                let field = rec.get(j).unwrap_or("");
+                let field = j.and_then(|j| rec.get(j)).unwrap_or("");
                 if field.is_empty() {
                     Ok(f64::NAN)
                 } else {
@@ -261,10 +280,12 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRec>, ReportError> {
             "stage_episode",
             "episode",
             "env_steps",
+            "steps",
             "return",
             "success",
             "elapsed_s",
         ],
+        &["wall_s"],
     )?;
     Ok(rows
         .into_iter()
@@ -273,9 +294,11 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRec>, ReportError> {
             stage_episode: r[1] as u32,
             episode: r[2] as u64,
             env_steps: r[3] as u64,
-            episode_return: r[4],
-            success: r[5],
-            elapsed_s: r[6],
+            steps: r[4] as u64,
+            episode_return: r[5],
+            success: r[6],
+            elapsed_s: r[7],
+            wall_s: r[8],
         })
         .collect())
 }
@@ -283,16 +306,25 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRec>, ReportError> {
 pub fn read_evals(path: &Path) -> Result<Vec<EvalRec>, ReportError> {
     let rows = read_rows(
         path,
-        &["stage", "stage_episode", "eval", "success", "return"],
+        &[
+            "stage",
+            "stage_episode",
+            "env_steps",
+            "eval",
+            "success",
+            "return",
+        ],
+        &[],
     )?;
     Ok(rows
         .into_iter()
         .map(|r| EvalRec {
             stage: r[0] as usize,
             stage_episode: r[1] as u32,
-            eval: r[2] as u32,
-            success: r[3],
-            episode_return: r[4],
+            env_steps: r[2] as u64,
+            eval: r[3] as u32,
+            success: r[4],
+            episode_return: r[5],
         })
         .collect())
 }

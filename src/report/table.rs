@@ -3,6 +3,7 @@
 //! per seed.
 
 use super::compare::{ArmStats, Claim};
+use super::learnability::{Censored, Learnability, RECENT_EVALS};
 use super::read::RunData;
 use super::stats::{self, Interval};
 use super::summary::{CurriculumSummary, MeanStd};
@@ -163,11 +164,153 @@ fn reached(s: &CurriculumSummary) -> String {
     }
 }
 
+/// `10k` for a multiple of 1000, else the steps.
+fn steps_name(b: u64) -> String {
+    if b >= 1000 && b % 1000 == 0 {
+        format!("{}k", b / 1000)
+    } else {
+        b.to_string()
+    }
+}
+
+/// `2 of 3 seeds, mean 1200, median 1500`.
+fn censored(c: &Censored, evaluated: usize) -> String {
+    if evaluated == 0 {
+        return "— (no evaluations)".into();
+    }
+    let num = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.0}"));
+    format!(
+        "{} of {} seeds, mean {}, median {}",
+        c.reached,
+        c.seeds,
+        num(c.mean),
+        num(c.median)
+    )
+}
+
+fn per_second(m: &Option<MeanStd>) -> String {
+    match m {
+        None => "—".into(),
+        Some(m) if m.n == 1 => format!("{:.0}", m.mean),
+        Some(m) => format!("{:.0} ± {:.0}", m.mean, m.std),
+    }
+}
+
+fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSummary) {
+    let Some(budgets) = learn.first().map(|l| &l.budgets) else {
+        return;
+    };
+    let _ = writeln!(md, "\n## Learnability\n");
+    let _ = writeln!(
+        md,
+        "On the target stage. Target-stage steps are environment steps of training counted from \
+         the target stage's start (pre-training excluded); total steps include pre-training. \
+         \"First solved eval\": the steps at the first evaluation episode of the target stage \
+         whose success is above {}; a seed without one is censored: `k of n seeds`, the mean \
+         over the k, and the median over all n with censored seeds as +∞ (— unless more than \
+         half reached it). \"Eval success @ B\": the fraction of the evaluation episodes solved \
+         in the last {RECENT_EVALS} evaluation rounds at or before B target-stage steps, mean \
+         over seeds with a 95 % bootstrap interval; a seed that trained fewer than B \
+         target-stage steps (or had no evaluation by then) is left out, and `(n=k)` says how \
+         many seeds remain. Wall time: `elapsed_s` of the target stage (evaluations included), \
+         mean over seeds; steps/s: the target stage's training episodes' `steps` summed over \
+         their `wall_s` summed (evaluations excluded), mean over seeds.\n",
+        first.solved_above
+    );
+    let _ = write!(
+        md,
+        "| curriculum | seeds | first solved eval (target-stage steps) | first solved eval \
+         (total steps) |"
+    );
+    for b in budgets {
+        let _ = write!(md, " eval success @ {} [95 % CI] |", steps_name(*b));
+    }
+    let _ = writeln!(
+        md,
+        " target-stage wall time (elapsed) | steps/s (Σ steps / Σ wall_s) |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|{}---|---|",
+        "---|".repeat(budgets.len())
+    );
+    for l in learn {
+        let n = l.seeds.len();
+        let _ = write!(
+            md,
+            "| {} | {n} | {} | {} |",
+            l.label,
+            censored(&l.first_solved, l.evaluated),
+            censored(&l.first_solved_total, l.evaluated)
+        );
+        for ci in &l.at_budget {
+            let text = interval(ci, 2, "");
+            match ci {
+                Some(c) if c.n > 1 && c.n < n => {
+                    let _ = write!(md, " {text} (n={}) |", c.n);
+                }
+                _ => {
+                    let _ = write!(md, " {text} |");
+                }
+            }
+        }
+        let _ = writeln!(
+            md,
+            " {} | {} |",
+            l.wall_s.map_or("—".to_string(), |w| duration(w.mean)),
+            per_second(&l.steps_per_s)
+        );
+    }
+    let _ = writeln!(md, "\nPer seed:\n");
+    let _ = write!(
+        md,
+        "| curriculum | seed | target-stage steps | first solved eval (target-stage steps) | \
+         first solved eval (total steps) |"
+    );
+    for b in budgets {
+        let _ = write!(md, " eval success @ {} |", steps_name(*b));
+    }
+    let _ = writeln!(md, " wall time | steps/s |");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|{}---|---|",
+        "---|".repeat(budgets.len())
+    );
+    let opt = |x: Option<u64>| x.map_or("—".to_string(), |v| v.to_string());
+    for l in learn {
+        for s in &l.seeds {
+            let _ = write!(
+                md,
+                "| {} | {} | {} | {} | {} |",
+                l.label,
+                s.seed,
+                opt(s.target_steps),
+                opt(s.first_solved),
+                opt(s.first_solved_total)
+            );
+            for r in &s.at_budget {
+                let _ = write!(
+                    md,
+                    " {} |",
+                    r.map_or("—".to_string(), |v| format!("{v:.2}"))
+                );
+            }
+            let _ = writeln!(
+                md,
+                " {} | {} |",
+                s.wall_s.map_or("—".to_string(), duration),
+                s.steps_per_s.map_or("—".to_string(), |v| format!("{v:.0}"))
+            );
+        }
+    }
+}
+
 /// The whole markdown report.
 pub fn markdown(
     runs: &[(RunData, CurriculumSummary)],
     arms: &[ArmStats],
     claim_list: &[Claim],
+    learn: &[Learnability],
     plots: &[String],
 ) -> String {
     let mut md = String::new();
@@ -236,6 +379,9 @@ pub fn markdown(
         comparison(&mut md, arms, first);
     }
     claims(&mut md, claim_list);
+    if let Some((_, first)) = runs.first() {
+        learnability(&mut md, learn, first);
+    }
     for p in plots {
         let _ = writeln!(md, "\n![{p}]({p})");
     }
@@ -302,5 +448,17 @@ mod tests {
         assert_eq!(duration(45.24), "45.2s");
         assert_eq!(duration(192.0), "3m 12s");
         assert_eq!(duration(3725.0), "1h 02m");
+    }
+
+    #[test]
+    fn budgets_and_censored_figures_read_well() {
+        assert_eq!(steps_name(10_000), "10k");
+        assert_eq!(steps_name(2500), "2500");
+        assert_eq!(steps_name(180), "180");
+        let c = Censored::of(&[Some(1200.0), None, Some(1800.0)]);
+        assert_eq!(censored(&c, 3), "2 of 3 seeds, mean 1500, median 1800");
+        let none = Censored::of(&[None, None]);
+        assert_eq!(censored(&none, 2), "0 of 2 seeds, mean —, median —");
+        assert_eq!(censored(&none, 0), "— (no evaluations)");
     }
 }

@@ -1,0 +1,407 @@
+//! The learnability-ladder figures of a run, on its target (last) stage: environment steps
+//! to the first solved evaluation episode (censored where a seed never had one), the recent
+//! evaluation success rate at fixed budgets of target-stage environment steps, and the
+//! target stage's wall time and throughput. Pure functions over the read logs.
+//!
+//! Target-stage environment steps are counted from the stage's start: a seed's `env_steps`
+//! minus those of its last episode before the target stage (pre-training excluded); "total"
+//! steps are the seed's `env_steps` as logged (pre-training included).
+
+use super::read::{EpisodeRec, EvalRec, RunData, SeedData};
+use super::stats::{self, Interval};
+use super::summary::{target_episodes, MeanStd};
+
+/// Evaluation rounds behind a budget's success rate: the last ones at or before it.
+pub const RECENT_EVALS: usize = 10;
+
+/// One seed's figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeedLearnability {
+    pub seed: u64,
+    /// Environment steps before the target stage (pre-training).
+    pub pre_steps: u64,
+    /// Target-stage environment steps trained; `None` before the target stage started.
+    pub target_steps: Option<u64>,
+    /// Target-stage environment steps at the first solved evaluation episode of the target
+    /// stage; `None`: censored (no solved evaluation episode).
+    pub first_solved: Option<u64>,
+    /// The same in the seed's total environment steps (pre-training included).
+    pub first_solved_total: Option<u64>,
+    /// Whether the seed has evaluations of the target stage.
+    pub evaluated: bool,
+    /// Per budget: the fraction of the evaluation episodes solved in the last
+    /// [`RECENT_EVALS`] rounds at or before it; `None` when the seed did not train that many
+    /// target-stage steps or had no evaluation by then.
+    pub at_budget: Vec<Option<f64>>,
+    /// Seconds of the target stage: `elapsed_s` of its last episode minus that of the last
+    /// episode before it (0 for a one-stage run).
+    pub wall_s: Option<f64>,
+    /// Target-stage training steps per second: the episodes' `steps` summed over their
+    /// `wall_s` summed (evaluations excluded).
+    pub steps_per_s: Option<f64>,
+}
+
+/// A time-to-event figure over seeds, censored seeds (no event) included.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Censored {
+    /// Seeds with the event.
+    pub reached: usize,
+    pub seeds: usize,
+    /// Mean over the seeds with the event.
+    pub mean: Option<f64>,
+    /// Median over all seeds, censored ones as +∞: defined only when more than half of
+    /// them had the event.
+    pub median: Option<f64>,
+}
+
+impl Censored {
+    pub fn of(values: &[Option<f64>]) -> Censored {
+        let done: Vec<f64> = values.iter().flatten().copied().collect();
+        let (k, n) = (done.len(), values.len());
+        let median = (2 * k > n).then(|| {
+            let mut all: Vec<f64> = values.iter().map(|v| v.unwrap_or(f64::INFINITY)).collect();
+            all.sort_by(f64::total_cmp);
+            if n % 2 == 1 {
+                all[n / 2]
+            } else {
+                (all[n / 2 - 1] + all[n / 2]) / 2.0
+            }
+        });
+        Censored {
+            reached: k,
+            seeds: n,
+            mean: MeanStd::of(&done).map(|m| m.mean),
+            median,
+        }
+    }
+}
+
+/// One run's figures over its seeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learnability {
+    pub label: String,
+    /// Target-stage environment steps of each budget.
+    pub budgets: Vec<u64>,
+    pub seeds: Vec<SeedLearnability>,
+    /// Seeds with evaluations of the target stage.
+    pub evaluated: usize,
+    pub first_solved: Censored,
+    pub first_solved_total: Censored,
+    /// Per budget: the mean rate over the seeds that have one, with its bootstrap interval
+    /// (`n`: those seeds).
+    pub at_budget: Vec<Option<Interval>>,
+    pub wall_s: Option<MeanStd>,
+    pub steps_per_s: Option<MeanStd>,
+}
+
+/// Environment steps of a seed before its target stage.
+fn pre_steps(run: &RunData, seed: &SeedData) -> u64 {
+    let n = run.stages.len();
+    seed.episodes
+        .iter()
+        .filter(|e| e.stage < n)
+        .map(|e| e.env_steps)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Target-stage environment steps a seed trained (`None` before the target stage).
+pub fn target_steps(run: &RunData, seed: &SeedData) -> Option<u64> {
+    let last = target_episodes(run, seed).last()?.env_steps;
+    Some(last.saturating_sub(pre_steps(run, seed)))
+}
+
+/// One evaluation round: its target-stage steps, solved and all episodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Round {
+    steps: u64,
+    solved: usize,
+    episodes: usize,
+}
+
+/// The target stage's evaluation rounds in order.
+fn rounds(evals: &[&EvalRec], pre: u64, solved_above: f64) -> Vec<Round> {
+    let mut out: Vec<(u32, Round)> = Vec::new();
+    for e in evals {
+        let solved = usize::from(e.success > solved_above);
+        match out.last_mut() {
+            Some((r, round)) if *r == e.eval => {
+                round.solved += solved;
+                round.episodes += 1;
+            }
+            _ => out.push((
+                e.eval,
+                Round {
+                    steps: e.env_steps.saturating_sub(pre),
+                    solved,
+                    episodes: 1,
+                },
+            )),
+        }
+    }
+    out.into_iter().map(|(_, r)| r).collect()
+}
+
+/// The fraction of the episodes solved in the last [`RECENT_EVALS`] rounds at or before
+/// `budget` target-stage steps.
+fn recent_rate(rounds: &[Round], budget: u64) -> Option<f64> {
+    let upto = rounds.iter().take_while(|r| r.steps <= budget).count();
+    let recent = &rounds[upto.saturating_sub(RECENT_EVALS)..upto];
+    let episodes: usize = recent.iter().map(|r| r.episodes).sum();
+    let solved: usize = recent.iter().map(|r| r.solved).sum();
+    (episodes > 0).then(|| solved as f64 / episodes as f64)
+}
+
+fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnability {
+    let n = run.stages.len();
+    let pre = pre_steps(run, seed);
+    let episodes: Vec<EpisodeRec> = target_episodes(run, seed);
+    let target_steps = episodes.last().map(|e| e.env_steps.saturating_sub(pre));
+    let evals: Vec<&EvalRec> = seed.evals.iter().filter(|e| e.stage == n).collect();
+    let first = evals
+        .iter()
+        .find(|e| e.success > run.solved_above)
+        .map(|e| e.env_steps);
+    let rounds = rounds(&evals, pre, run.solved_above);
+    let at_budget = budgets
+        .iter()
+        .map(|&b| {
+            target_steps
+                .filter(|&t| t >= b)
+                .and_then(|_| recent_rate(&rounds, b))
+        })
+        .collect();
+    let pre_elapsed = seed
+        .episodes
+        .iter()
+        .filter(|e| e.stage < n)
+        .map(|e| e.elapsed_s)
+        .last()
+        .unwrap_or(0.0);
+    let timed: Vec<&EpisodeRec> = episodes.iter().filter(|e| e.wall_s.is_finite()).collect();
+    let wall: f64 = timed.iter().map(|e| e.wall_s).sum();
+    let steps: u64 = timed.iter().map(|e| e.steps).sum();
+    SeedLearnability {
+        seed: seed.seed,
+        pre_steps: pre,
+        target_steps,
+        first_solved: first.map(|s| s.saturating_sub(pre)),
+        first_solved_total: first,
+        evaluated: !evals.is_empty(),
+        at_budget,
+        wall_s: episodes
+            .last()
+            .map(|e| e.elapsed_s - pre_elapsed)
+            .filter(|w| w.is_finite()),
+        steps_per_s: (wall > 0.0).then(|| steps as f64 / wall),
+    }
+}
+
+/// A run's figures at `budgets` (target-stage environment steps).
+pub fn learnability(run: &RunData, label: &str, budgets: &[u64]) -> Learnability {
+    let seeds: Vec<SeedLearnability> = run
+        .seeds
+        .iter()
+        .map(|s| seed_figures(run, s, budgets))
+        .collect();
+    let steps = |f: fn(&SeedLearnability) -> Option<u64>| -> Vec<Option<f64>> {
+        seeds.iter().map(|s| f(s).map(|x| x as f64)).collect()
+    };
+    let mean = |f: fn(&SeedLearnability) -> Option<f64>| {
+        MeanStd::of(&seeds.iter().filter_map(f).collect::<Vec<_>>())
+    };
+    Learnability {
+        label: label.to_string(),
+        budgets: budgets.to_vec(),
+        evaluated: seeds.iter().filter(|s| s.evaluated).count(),
+        first_solved: Censored::of(&steps(|s| s.first_solved)),
+        first_solved_total: Censored::of(&steps(|s| s.first_solved_total)),
+        at_budget: (0..budgets.len())
+            .map(|i| {
+                stats::bootstrap_mean(
+                    &seeds
+                        .iter()
+                        .filter_map(|s| s.at_budget[i])
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .collect(),
+        wall_s: mean(|s| s.wall_s),
+        steps_per_s: mean(|s| s.steps_per_s),
+        seeds,
+    }
+}
+
+/// The default budgets: 1/4, 1/2, 3/4 and all of the shortest seed's target-stage steps
+/// (over every run), each rounded to a multiple of 1000 (of 100, 10 or 1 when a quarter is
+/// less than that) and never above those steps, so the shortest seed counts at each.
+pub fn default_budgets(runs: &[RunData]) -> Vec<u64> {
+    let shortest = runs
+        .iter()
+        .flat_map(|r| r.seeds.iter().filter_map(|s| target_steps(r, s)))
+        .min();
+    let Some(s) = shortest.filter(|&s| s > 0) else {
+        return Vec::new();
+    };
+    let unit = [1000, 100, 10]
+        .into_iter()
+        .find(|&u| s / 4 >= u)
+        .unwrap_or(1);
+    let cap = s / unit * unit;
+    let mut out: Vec<u64> = (1..=4)
+        .map(|q| ((s * q) as f64 / 4.0 / unit as f64).round() as u64 * unit)
+        .map(|b| b.min(cap))
+        .filter(|&b| b > 0)
+        .collect();
+    out.dedup();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::read::StageInfo;
+
+    fn stage(task: &str) -> StageInfo {
+        StageInfo {
+            task: task.into(),
+            transition: String::new(),
+            success_window: None,
+            max_episodes: 0,
+            params: String::new(),
+        }
+    }
+
+    fn episode(stage: usize, env_steps: u64, elapsed_s: f64) -> EpisodeRec {
+        EpisodeRec {
+            stage,
+            stage_episode: 0,
+            episode: 0,
+            env_steps,
+            steps: 100,
+            episode_return: 0.0,
+            success: 0.0,
+            wall_s: 0.5,
+            elapsed_s,
+        }
+    }
+
+    fn eval(stage: usize, env_steps: u64, round: u32, success: f64) -> EvalRec {
+        EvalRec {
+            stage,
+            stage_episode: 0,
+            env_steps,
+            eval: round,
+            success,
+            episode_return: 0.0,
+        }
+    }
+
+    /// 5 pre-training episodes of 100 steps (500 steps, 10 s), then `target` target-stage
+    /// episodes of 100 steps (0.5 s each, elapsed 1 s each); one evaluation round of two
+    /// episodes after every 10th target episode with these solved counts.
+    fn seed(seed: u64, target: u64, solved: &[usize]) -> SeedData {
+        let mut episodes: Vec<EpisodeRec> = (1..=5)
+            .map(|i| episode(1, 100 * i, 2.0 * i as f64))
+            .collect();
+        episodes.extend((1..=target).map(|i| episode(2, 500 + 100 * i, 10.0 + i as f64)));
+        let mut evals = vec![eval(1, 500, 1, 1.0)];
+        for (k, &s) in solved.iter().enumerate() {
+            let steps = 500 + 1000 * (k as u64 + 1);
+            for j in 0..2 {
+                evals.push(eval(2, steps, k as u32 + 2, if j < s { 1.0 } else { 0.3 }));
+            }
+        }
+        SeedData {
+            seed,
+            episodes,
+            evals,
+            finished: true,
+            wall_s: 0.0,
+        }
+    }
+
+    fn run(seeds: Vec<SeedData>) -> RunData {
+        RunData {
+            dir: "r".into(),
+            curriculum: "c".into(),
+            stages: vec![stage("pre"), stage("t")],
+            solved_above: 0.9,
+            reduce: "last".into(),
+            seeds,
+            missing_seeds: vec![],
+        }
+    }
+
+    #[test]
+    fn first_solved_evaluation_in_target_and_total_steps() {
+        // Seed 0: rounds at 1000, 2000, 3000 target steps solve 0, 1, 2 episodes; the
+        // pre-training evaluation (solved) does not count. Seed 1: never solved.
+        let r = run(vec![seed(0, 30, &[0, 1, 2]), seed(1, 30, &[0, 0, 0])]);
+        let l = learnability(&r, "c", &[]);
+        let (a, b) = (&l.seeds[0], &l.seeds[1]);
+        assert_eq!((a.pre_steps, a.target_steps), (500, Some(3000)));
+        assert_eq!(
+            (a.first_solved, a.first_solved_total),
+            (Some(2000), Some(2500))
+        );
+        assert_eq!((b.first_solved, b.first_solved_total), (None, None));
+        assert!(a.evaluated && b.evaluated);
+        let f = l.first_solved;
+        assert_eq!((f.reached, f.seeds, f.mean), (1, 2, Some(2000.0)));
+        // One of two is not more than half: no median.
+        assert_eq!(f.median, None);
+        assert_eq!(l.first_solved_total.mean, Some(2500.0));
+        // Throughput: 100 steps per 0.5 s; wall time: 30 s after the 10 s of pre-training.
+        assert_eq!(a.steps_per_s, Some(200.0));
+        assert_eq!(a.wall_s, Some(30.0));
+        assert_eq!(l.wall_s.unwrap().mean, 30.0);
+    }
+
+    #[test]
+    fn the_median_counts_censored_seeds_as_infinite() {
+        let c = Censored::of(&[Some(3.0), None, Some(1.0)]);
+        assert_eq!(
+            (c.reached, c.seeds, c.mean, c.median),
+            (2, 3, Some(2.0), Some(3.0))
+        );
+        let c = Censored::of(&[Some(3.0), None, Some(1.0), Some(2.0)]);
+        assert_eq!(c.median, Some(2.5));
+        assert_eq!(
+            Censored::of(&[Some(3.0), None, None, Some(1.0)]).median,
+            None
+        );
+        assert_eq!(Censored::of(&[]).median, None);
+    }
+
+    #[test]
+    fn budget_rates_use_the_last_rounds_at_or_before_the_budget() {
+        // 12 rounds at 1000 … 12000 target steps: rounds 1-2 solve nothing, the rest both
+        // episodes. Seed 1 trained only 5000 target steps.
+        let mut solved = vec![0, 0];
+        solved.extend([2; 10]);
+        let r = run(vec![seed(0, 120, &solved), seed(1, 50, &[2, 2, 2, 2, 2])]);
+        let l = learnability(&r, "c", &[500, 2500, 5000, 12000]);
+        let a = &l.seeds[0].at_budget;
+        // Before the first round: no rate. At 2500: rounds 1-2, nothing solved. At 5000:
+        // rounds 1-5, 6 of 10 episodes. At 12000: the last 10 rounds (3-12), all solved.
+        assert_eq!(a, &vec![None, Some(0.0), Some(0.6), Some(1.0)]);
+        assert_eq!(l.seeds[1].at_budget, vec![None, Some(1.0), Some(1.0), None]);
+        let at = |i: usize| l.at_budget[i].map(|c| (c.estimate, c.n));
+        assert_eq!(at(0), None);
+        assert_eq!(at(1), Some((0.5, 2)));
+        assert_eq!(at(2), Some((0.8, 2)));
+        // The seed that did not train 12000 steps is left out.
+        assert_eq!(at(3), Some((1.0, 1)));
+    }
+
+    #[test]
+    fn default_budgets_are_quarters_of_the_shortest_seed() {
+        let r = run(vec![seed(0, 300, &[]), seed(1, 290, &[])]);
+        // 29000 target steps: 7250, 14500, 21750, 29000.
+        assert_eq!(default_budgets(&[r]), vec![7000, 15000, 22000, 29000]);
+        let short = run(vec![seed(0, 3, &[])]);
+        assert_eq!(default_budgets(&[short]), vec![80, 150, 230, 300]);
+        assert!(default_budgets(&[run(vec![])]).is_empty());
+    }
+}
