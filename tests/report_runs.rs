@@ -565,3 +565,22 @@ fn the_cli_prints_claims_against_the_chosen_baseline() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("fraction"), "{}", text(&o));
 }
+
+#[test]
+fn runs_can_be_labelled_by_their_directories() {
+    let dir = tempfile::tempdir().unwrap();
+    let (fast, never) = two_arms(dir.path());
+    // Two arms of one curriculum, told apart by where they were run.
+    let (a, b) = (dir.path().join("arm_a"), dir.path().join("arm_b"));
+    std::fs::rename(&fast, &a).unwrap();
+    std::fs::rename(&never, &b).unwrap();
+    let mut opts = ReportOptions::new(dir.path().join("report"));
+    opts.window = Some(5);
+    opts.label_by_dir = true;
+    opts.baseline = Some("arm_b".into());
+    let r = report::report(&[a, b], &opts).unwrap();
+    let summary = std::fs::read_to_string(dir.path().join("report/summary.md")).unwrap();
+    assert!(summary.contains("claim: arm_a vs arm_b"), "{summary}");
+    assert!(!summary.contains("claim: fast"), "{summary}");
+    assert_eq!(r.arms.len(), 2);
+}

@@ -48,6 +48,10 @@ pub struct Args {
     /// rounded to a multiple of 1000].
     #[arg(long, value_name = "STEPS,...", value_delimiter = ',', value_parser = budget)]
     pub budgets: Option<Vec<u64>>,
+    /// Label each run by its directory's name instead of its curriculum's (for runs of
+    /// one curriculum under different settings, or renamed arms).
+    #[arg(long)]
+    pub label_by_dir: bool,
 }
 
 fn budget(s: &str) -> Result<u64, String> {
@@ -125,6 +129,7 @@ pub fn run(args: Args) -> ExitCode {
         },
         threshold: args.threshold,
         baseline: args.compare.clone(),
+        label_by_dir: args.label_by_dir,
         budgets: args.budgets.clone(),
     };
     match report::report(&runs, &opts) {

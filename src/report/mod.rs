@@ -88,6 +88,8 @@ pub struct ReportOptions {
     /// Target-stage environment steps at which the `## Learnability` section gives the
     /// recent evaluation success rate; default: [`default_budgets`].
     pub budgets: Option<Vec<u64>>,
+    /// Label runs by their directory's name instead of their curriculum's.
+    pub label_by_dir: bool,
 }
 
 impl ReportOptions {
@@ -99,6 +101,7 @@ impl ReportOptions {
             band: Band::Std,
             threshold: DEFAULT_THRESHOLD,
             baseline: None,
+            label_by_dir: false,
             budgets: None,
         }
     }
@@ -322,9 +325,18 @@ pub fn stages_figure(
     }
 }
 
-fn labels(runs: &[RunData]) -> Vec<String> {
+fn labels(runs: &[RunData], by_dir: bool) -> Vec<String> {
+    let dir_name = |r: &RunData| {
+        r.dir
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default()
+    };
     runs.iter()
         .map(|r| {
+            if by_dir {
+                return dir_name(r);
+            }
             let dup = runs.iter().filter(|o| o.curriculum == r.curriculum).count() > 1;
             if dup {
                 let name = r
@@ -364,7 +376,7 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         return Err(ReportError::BadBudget);
     }
     let runs: Vec<RunData> = dirs.iter().map(|d| read_run(d)).collect::<Result<_, _>>()?;
-    let labels = labels(&runs);
+    let labels = labels(&runs, opts.label_by_dir);
     let baseline = match &opts.baseline {
         None => 0,
         Some(b) => baseline_index(&runs, &labels, b)?,
