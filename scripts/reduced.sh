@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The reduced-scale reproduction of docs/results.md, every experiment in turn, resumable:
 # an interrupted run continues where it stopped (`kcacc run --resume`), a finished one is
-# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c
-# (default: ladder a b c; the levers are what chose the profile). Runs go to
+# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c,
+# paper_bc (default: ladder a b c; the levers are what chose the profile; paper_bc is the
+# paper-shaped B and C, beyond this budget). Runs go to
 # runs/reduced/<curriculum>. JOBS seeds train at once (default 3: every seed of an arm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,15 +37,19 @@ main() {
         a)
             arm reduced.kcac ladder_stack
             arm reduced.kcac a_stack_eq1 ;;
-        b)
+        b | c)
+            arm reduced.kcac ladder_grasp
+            arm reduced.kcac b_reach_grasp_short
+            arm reduced.kcac bc_reach_grasp_rules ;;
+        paper_bc)
+            # The paper-shaped B and C: not learnable at this budget (docs/results.md).
             arm reduced.kcac ladder_pick
-            "$KCACC" sweep curricula/reduced.kcac b_grid --local --jobs "$JOBS" --out "$OUT/b_grid" ;;
-        c)
+            "$KCACC" sweep curricula/reduced.kcac b_grid --local --jobs "$JOBS" --out "$OUT/b_grid"
             arm reduced.kcac ladder_stack
             arm reduced.kcac c_pick_stack
             arm reduced.kcac c_grasp_pick_stack
             arm reduced.kcac c_rules ;;
-        *) echo "unknown group $g (ladder, levers, a, b, c)" >&2; exit 2 ;;
+        *) echo "unknown group $g (ladder, levers, a, b, c, paper_bc)" >&2; exit 2 ;;
         esac
     done
 }
