@@ -28,6 +28,7 @@ main() {
             arm lever_fast_tips.kcac lever_grasp_fast_tips
             arm lever_joint_positions.kcac lever_reach_joint_positions
             arm lever_joint_deltas.kcac lever_reach_joint_deltas
+            arm lever_tip_positions.kcac lever_reach_tip_positions
             arm lever_83hz.kcac lever_reach_83hz
             arm lever_half_updates.kcac lever_reach_half_updates
             arm lever_slow_tips.kcac lever_reach_slow_tips
