@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The reduced-scale reproduction of docs/results.md, every experiment in turn, resumable:
 # an interrupted run continues where it stopped (`kcacc run --resume`), a finished one is
-# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c,
-# paper_bc (default: ladder a b c; the levers are what chose the profile; paper_bc is the
+# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c, d,
+# paper_bc (default: ladder a b c d; the levers are what chose the profile; paper_bc is the
 # paper-shaped B and C, beyond this budget). Runs go to
 # runs/reduced/<curriculum>. JOBS seeds train at once (default 3: every seed of an arm).
 set -euo pipefail
@@ -18,7 +18,7 @@ arm() { # FILE CURRICULUM
 
 main() {
     local groups=("$@")
-    [ ${#groups[@]} -eq 0 ] && groups=(ladder a b c)
+    [ ${#groups[@]} -eq 0 ] && groups=(ladder a b c d)
     for g in "${groups[@]}"; do
         case "$g" in
         ladder)
@@ -42,6 +42,10 @@ main() {
             arm reduced.kcac ladder_grasp
             arm reduced.kcac b_reach_grasp_short
             arm reduced.kcac bc_reach_grasp_rules ;;
+        d)
+            arm reduced.kcac ladder_lift
+            arm reduced.kcac d_grasp_lift
+            arm reduced.kcac d_grasp_lift_rules ;;
         paper_bc)
             # The paper-shaped B and C: not learnable at this budget (docs/results.md).
             arm reduced.kcac ladder_pick
@@ -50,7 +54,7 @@ main() {
             arm reduced.kcac c_pick_stack
             arm reduced.kcac c_grasp_pick_stack
             arm reduced.kcac c_rules ;;
-        *) echo "unknown group $g (ladder, levers, a, b, c, paper_bc)" >&2; exit 2 ;;
+        *) echo "unknown group $g (ladder, levers, a, b, c, d, paper_bc)" >&2; exit 2 ;;
         esac
     done
 }
