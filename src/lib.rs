@@ -20,3 +20,4 @@ pub mod run;
 pub mod sim;
 pub mod sweep;
 pub mod syntax;
+pub mod vocab;

@@ -6,7 +6,7 @@
 //! hand.
 
 use crate::num::Num;
-use crate::plan::ir::{
+use crate::vocab::{
     Cmp, EntCoef, Evaluation, Metric as StageMetric, Params, TargetEntropy, Transfer,
 };
 

@@ -11,7 +11,7 @@
 
 use super::model::{builtin_default, At, CurriculumSpec, LengthSpec, ParamsSpec, RuleSet};
 use super::similarity::{Metric, TaskVectors};
-use crate::plan::ir::{Origin, Params, Provenance, Stage, Transition};
+use crate::vocab::{Origin, Params, Provenance, Stage, Transition};
 use std::fmt;
 
 /// A curriculum M cannot schedule, at the source position to blame.
@@ -433,7 +433,7 @@ mod tests {
     use crate::analysis::model::{Named, StageSpec};
     use crate::analysis::test_support::paper_rules;
     use crate::num::Num;
-    use crate::plan::ir::{Cmp, Evaluation, Metric as StageMetric};
+    use crate::vocab::{Cmp, Evaluation, Metric as StageMetric};
 
     fn params() -> Vec<ParamsSpec> {
         ["lr_1e4", "lr_1e5"]

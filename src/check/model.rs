@@ -12,7 +12,7 @@
 use super::diagnostic::SourceFile;
 use crate::num::Num;
 /// The plan's own types where the checked model means exactly the same.
-pub use crate::plan::ir::{Cmp, Metric, TargetEntropy};
+pub use crate::vocab::{Cmp, Metric, TargetEntropy};
 use crate::reward::{self, Entity};
 use crate::syntax::Span;
 use std::path::PathBuf;

@@ -8,14 +8,8 @@ use crate::rl::SacConfig;
 use std::fmt;
 use std::path::Path;
 
-/// How the learner picks an action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActMode {
-    /// Sample from the policy (training).
-    Explore,
-    /// The policy mean (evaluation).
-    Deterministic,
-}
+/// How the learner picks an action: the learner's own (one definition).
+pub use crate::rl::ActMode;
 
 /// A learner refused or failed a call. Data, never a panic.
 #[derive(Debug, Clone, PartialEq)]

@@ -66,10 +66,6 @@ pub fn rl_transfer(t: &Transfer) -> rl::Transfer {
 
 impl Agent for SacAgent {
     fn act(&mut self, obs: &[f32], mode: ActMode, action: &mut [f32]) -> Result<(), AgentError> {
-        let mode = match mode {
-            ActMode::Explore => rl::ActMode::Explore,
-            ActMode::Deterministic => rl::ActMode::Deterministic,
-        };
         self.sac.act(obs, mode, action).map_err(err)
     }
 
