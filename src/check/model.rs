@@ -11,10 +11,10 @@
 
 use super::diagnostic::SourceFile;
 use crate::num::Num;
-/// The plan's own types where the checked model means exactly the same.
-pub use crate::vocab::{Cmp, Metric, TargetEntropy};
 use crate::reward::{self, Entity};
 use crate::syntax::Span;
+/// The plan's own types where the checked model means exactly the same.
+pub use crate::vocab::{Cmp, Metric, TargetEntropy};
 use std::path::PathBuf;
 use std::sync::Arc;
 
