@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The reduced-scale reproduction of docs/results.md, every experiment in turn, resumable:
 # an interrupted run continues where it stopped (`kcacc run --resume`), a finished one is
-# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c, d,
-# paper_bc (default: ladder a b c d; the levers are what chose the profile; paper_bc is the
-# paper-shaped B and C, beyond this budget). Runs go to
-# runs/reduced/<curriculum>. JOBS seeds train at once (default 3: every seed of an arm).
+# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, a, b, c, d, b5,
+# paper_bc (default: ladder a b c d b5). The levers are what chose the profile; b5 adds
+# seeds 3 and 4 to B/C's arms after b; paper_bc is the paper-shaped B and C, beyond this
+# budget. Runs go to runs/reduced/<curriculum>. JOBS seeds train at once (default 3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 KCACC=${KCACC:-target/release/kcacc}
@@ -16,9 +16,23 @@ arm() { # FILE CURRICULUM
     "$KCACC" run "curricula/$1" -c "$2" --out "$OUT/$2" --jobs "$JOBS" --resume -q
 }
 
+# Seeds 3 and 4 for an arm whose 3-seed run is done: the 5-seed run directory holds the
+# 3-seed run's finished seeds 0-2 (the plans differ only in the seed list, and a seed's run
+# does not depend on the others), and trains seeds 3 and 4.
+five_seeds() { # CURRICULUM
+    local d="$OUT/$1_5seeds"
+    if [ ! -f "$d/plan.json" ]; then
+        rm -rf "$d"
+        timeout -s INT 2 "$KCACC" run curricula/reduced.kcac -c "$1" --seeds 5 --out "$d" --jobs 1 -q || true
+        rm -rf "$d/seed_0" "$d/seed_1" "$d/seed_2"
+        cp -r "$OUT/$1/seed_0" "$OUT/$1/seed_1" "$OUT/$1/seed_2" "$d/"
+    fi
+    "$KCACC" run "$d" --resume --jobs "$JOBS" -q
+}
+
 main() {
     local groups=("$@")
-    [ ${#groups[@]} -eq 0 ] && groups=(ladder a b c d)
+    [ ${#groups[@]} -eq 0 ] && groups=(ladder a b c d b5)
     for g in "${groups[@]}"; do
         case "$g" in
         ladder)
@@ -42,6 +56,8 @@ main() {
             arm reduced.kcac ladder_grasp
             arm reduced.kcac b_reach_grasp_short
             arm reduced.kcac bc_reach_grasp_rules ;;
+        b5)
+            for c in ladder_grasp b_reach_grasp_short bc_reach_grasp_rules; do five_seeds "$c"; done ;;
         d)
             arm reduced.kcac ladder_lift
             arm reduced.kcac d_grasp_lift
@@ -54,7 +70,7 @@ main() {
             arm reduced.kcac c_pick_stack
             arm reduced.kcac c_grasp_pick_stack
             arm reduced.kcac c_rules ;;
-        *) echo "unknown group $g (ladder, levers, a, b, c, d, paper_bc)" >&2; exit 2 ;;
+        *) echo "unknown group $g (ladder, levers, a, b, c, d, b5, paper_bc)" >&2; exit 2 ;;
         esac
     done
 }
