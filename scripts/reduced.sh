@@ -16,18 +16,15 @@ arm() { # FILE CURRICULUM
     "$KCACC" run "curricula/$1" -c "$2" --out "$OUT/$2" --jobs "$JOBS" --resume -q
 }
 
-# Seeds 3 and 4 for an arm whose 3-seed run is done: the 5-seed run directory holds the
-# 3-seed run's finished seeds 0-2 (the plans differ only in the seed list, and a seed's run
-# does not depend on the others), and trains seeds 3 and 4.
-five_seeds() { # CURRICULUM
-    local d="$OUT/$1_5seeds"
-    if [ ! -f "$d/plan.json" ]; then
-        rm -rf "$d"
-        timeout -s INT 2 "$KCACC" run curricula/reduced.kcac -c "$1" --seeds 5 --out "$d" --jobs 1 -q || true
-        rm -rf "$d/seed_0" "$d/seed_1" "$d/seed_2"
-        cp -r "$OUT/$1/seed_0" "$OUT/$1/seed_1" "$OUT/$1/seed_2" "$d/"
-    fi
-    "$KCACC" run "$d" --resume --jobs "$JOBS" -q
+# Seeds 3 and 4 of an arm, each in a directory of its own (`kcacc report --merge-seeds`
+# pools them with the arm's seeds 0-2).
+more_seeds() { # CURRICULUM
+    local pids=()
+    for seed in 3 4; do
+        "$KCACC" run curricula/reduced.kcac -c "$1" --seed "$seed" --out "$OUT/$1_seed$seed" --resume -q &
+        pids+=($!)
+    done
+    for p in "${pids[@]}"; do wait "$p"; done
 }
 
 main() {
@@ -57,7 +54,7 @@ main() {
             arm reduced.kcac b_reach_grasp_short
             arm reduced.kcac bc_reach_grasp_rules ;;
         b5)
-            for c in ladder_grasp b_reach_grasp_short bc_reach_grasp_rules; do five_seeds "$c"; done ;;
+            for c in ladder_grasp b_reach_grasp_short bc_reach_grasp_rules; do more_seeds "$c"; done ;;
         d)
             arm reduced.kcac ladder_lift
             arm reduced.kcac d_grasp_lift

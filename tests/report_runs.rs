@@ -584,3 +584,47 @@ fn runs_can_be_labelled_by_their_directories() {
     assert!(!summary.contains("claim: fast"), "{summary}");
     assert_eq!(r.arms.len(), 2);
 }
+
+#[test]
+fn the_seeds_of_one_arm_run_in_two_directories_are_pooled() {
+    let dir = tempfile::tempdir().unwrap();
+    let seeds = |n: usize, v: f64| vec![vec![v; 30]; n];
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    write_run(&a, "arm", 0, &seeds(2, 1.0));
+    write_run(&b, "arm", 0, &seeds(2, 0.0));
+    // b's seeds are 0 and 1 too: pooling them would count a seed twice.
+    let mut opts = ReportOptions::new(dir.path().join("r1"));
+    opts.merge_seeds = true;
+    let e = report::report(&[a.clone(), b.clone()], &opts).unwrap_err();
+    assert!(e.to_string().contains("both hold seed 0"), "{e}");
+    // Renumber b's seeds to 2 and 3: one arm of 4 seeds, mean final success 0.5.
+    for (from, to) in [(1, 3), (0, 2)] {
+        std::fs::rename(b.join(format!("seed_{from}")), b.join(format!("seed_{to}"))).unwrap();
+        let csv = b.join(format!("seed_{to}/episodes.csv"));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let fixed: String = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == 0 {
+                    format!("{l}\n")
+                } else {
+                    format!("{to}{}\n", &l[l.find(',').unwrap()..])
+                }
+            })
+            .collect();
+        std::fs::write(&csv, fixed).unwrap();
+    }
+    let plan = std::fs::read_to_string(b.join("plan.json")).unwrap();
+    assert!(plan.contains("\"seeds\": [0, 1]"), "{plan}");
+    std::fs::write(
+        b.join("plan.json"),
+        plan.replace("\"seeds\": [0, 1]", "\"seeds\": [2, 3]"),
+    )
+    .unwrap();
+    let r = report::report(&[a, b], &opts).unwrap();
+    assert_eq!(r.arms.len(), 1);
+    let fin = r.arms[0].final_success.unwrap();
+    assert!((fin.estimate - 0.5).abs() < 1e-9, "{fin:?}");
+    assert_eq!(r.summaries[0].seeds.len(), 4);
+}

@@ -52,6 +52,10 @@ pub struct Args {
     /// one curriculum under different settings, or renamed arms).
     #[arg(long)]
     pub label_by_dir: bool,
+    /// Pool the seeds of runs of the same curriculum into one arm (an arm whose seeds ran in
+    /// several directories); their stages must match and no seed may repeat.
+    #[arg(long)]
+    pub merge_seeds: bool,
 }
 
 fn budget(s: &str) -> Result<u64, String> {
@@ -130,6 +134,7 @@ pub fn run(args: Args) -> ExitCode {
         threshold: args.threshold,
         baseline: args.compare.clone(),
         label_by_dir: args.label_by_dir,
+        merge_seeds: args.merge_seeds,
         budgets: args.budgets.clone(),
     };
     match report::report(&runs, &opts) {

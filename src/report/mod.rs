@@ -55,6 +55,12 @@ pub enum ReportError {
     BadBudget,
     #[error("no run labelled `{label}` to compare against; the runs are: {labels}")]
     UnknownBaseline { label: String, labels: String },
+    #[error("{} and {} cannot be one arm: {what}", a.display(), b.display())]
+    CannotMerge {
+        a: PathBuf,
+        b: PathBuf,
+        what: String,
+    },
 }
 
 /// The default threshold: half of the last W target-stage episodes solved.
@@ -90,6 +96,8 @@ pub struct ReportOptions {
     pub budgets: Option<Vec<u64>>,
     /// Label runs by their directory's name instead of their curriculum's.
     pub label_by_dir: bool,
+    /// Treat runs of the same curriculum (same stages) as one arm: their seeds pooled.
+    pub merge_seeds: bool,
 }
 
 impl ReportOptions {
@@ -102,6 +110,7 @@ impl ReportOptions {
             threshold: DEFAULT_THRESHOLD,
             baseline: None,
             label_by_dir: false,
+            merge_seeds: false,
             budgets: None,
         }
     }
@@ -376,6 +385,11 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         return Err(ReportError::BadBudget);
     }
     let runs: Vec<RunData> = dirs.iter().map(|d| read_run(d)).collect::<Result<_, _>>()?;
+    let runs = if opts.merge_seeds {
+        merge_arms(runs)?
+    } else {
+        runs
+    };
     let labels = labels(&runs, opts.label_by_dir);
     let baseline = match &opts.baseline {
         None => 0,
@@ -508,6 +522,38 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
 }
 
 /// The run `name` stands for: its label, else its directory as given (or its last part).
+/// Pool the seeds of runs of one curriculum (the first of them stands for the arm): the
+/// seeds of an arm run in several directories, on several machines or at several times.
+/// Their stages must be the same and no seed may appear twice.
+fn merge_arms(runs: Vec<RunData>) -> Result<Vec<RunData>, ReportError> {
+    let mut arms: Vec<RunData> = Vec::new();
+    for run in runs {
+        let Some(arm) = arms.iter_mut().find(|a| a.curriculum == run.curriculum) else {
+            arms.push(run);
+            continue;
+        };
+        let cannot = |what: String| ReportError::CannotMerge {
+            a: arm.dir.clone(),
+            b: run.dir.clone(),
+            what,
+        };
+        if arm.stages != run.stages || arm.solved_above != run.solved_above {
+            return Err(cannot("their stages differ".into()));
+        }
+        if let Some(s) = run
+            .seeds
+            .iter()
+            .find(|s| arm.seeds.iter().any(|t| t.seed == s.seed))
+        {
+            return Err(cannot(format!("both hold seed {}", s.seed)));
+        }
+        arm.seeds.extend(run.seeds);
+        arm.seeds.sort_by_key(|s| s.seed);
+        arm.missing_seeds.extend(run.missing_seeds);
+    }
+    Ok(arms)
+}
+
 fn baseline_index(runs: &[RunData], labels: &[String], name: &str) -> Result<usize, ReportError> {
     labels
         .iter()
