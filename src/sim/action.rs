@@ -98,11 +98,7 @@ pub fn joint_targets(
     let rate = rate.or(mode.default_rate()).unwrap_or(0.0);
     let mut targets = [0.0; JOINTS];
     match mode {
-        ActionMode::JointPositions => {
-            for (k, t) in targets.iter_mut().enumerate() {
-                *t = robot::action_to_target(a(k), k % JOINTS_PER_FINGER);
-            }
-        }
+        ActionMode::JointPositions => return robot::action_targets(action),
         ActionMode::JointDeltas => {
             for i in 0..FINGERS {
                 let qi = [q[3 * i], q[3 * i + 1], q[3 * i + 2]];

@@ -133,6 +133,11 @@ pub fn action_to_target(a: f64, j: usize) -> f64 {
     ACTION_LOWER[j] + (a + 1.0) * 0.5 * (ACTION_UPPER[j] - ACTION_LOWER[j])
 }
 
+/// The benchmark's `joint_positions` mapping of a whole action (9 values, each clipped).
+pub fn action_targets(action: &[f32]) -> [f64; JOINTS] {
+    std::array::from_fn(|k| action_to_target(f64::from(action[k]), k % JOINTS_PER_FINGER))
+}
+
 /// The inverse of [`action_to_target`] (targets outside the action range are clipped).
 pub fn target_to_action(q: f64, j: usize) -> f64 {
     (2.0 * (q - ACTION_LOWER[j]) / (ACTION_UPPER[j] - ACTION_LOWER[j]) - 1.0).clamp(-1.0, 1.0)

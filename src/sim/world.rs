@@ -231,11 +231,7 @@ impl World {
     /// the action range of each joint, as the benchmark's `joint_positions` mode).
     pub fn step(&mut self, action: &[f32]) -> Result<(), EnvError> {
         crate::env::validate_action(action, JOINTS)?;
-        let mut targets = [0.0; JOINTS];
-        for (k, t) in targets.iter_mut().enumerate() {
-            *t = robot::action_to_target(action[k] as f64, k % JOINTS_PER_FINGER);
-        }
-        self.step_to_targets(&targets)
+        self.step_to_targets(&robot::action_targets(action))
     }
 
     /// One control step tracking absolute joint targets (rad; clipped to the action range).
