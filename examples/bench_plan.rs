@@ -200,7 +200,8 @@ fn main() {
     let tv = loaded.compilation.vectors();
     let rules = loaded
         .compilation
-        .rule_set("paper")
+        .program
+        .rules_named("paper")
         .expect("declared")
         .clone();
     let cases: &[(usize, usize)] = if quick {

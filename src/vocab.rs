@@ -228,3 +228,42 @@ pub struct Evaluation {
     /// Episodes per evaluation.
     pub episodes: u32,
 }
+
+/// How two tasks are compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SimilarityMetric {
+    /// Cosine of the binary presence vectors: the paper's Eq. (7). The default.
+    #[default]
+    Cosine,
+    /// Cosine of the vectors of |weight| (the largest |total weight| over the branches).
+    WeightedCosine,
+    /// |A ∩ B| / |A ∪ B| of the sets of present components.
+    Jaccard,
+}
+
+impl SimilarityMetric {
+    pub const ALL: [SimilarityMetric; 3] = [
+        SimilarityMetric::Cosine,
+        SimilarityMetric::WeightedCosine,
+        SimilarityMetric::Jaccard,
+    ];
+
+    /// The name used in `.kcac` files, on the command line and in plans.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SimilarityMetric::Cosine => "cosine",
+            SimilarityMetric::WeightedCosine => "weighted_cosine",
+            SimilarityMetric::Jaccard => "jaccard",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<SimilarityMetric> {
+        SimilarityMetric::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+impl std::fmt::Display for SimilarityMetric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}

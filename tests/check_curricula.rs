@@ -63,12 +63,12 @@ fn the_paper_presence_vectors_and_similarities() {
     assert!(text.contains("text: \"-125\""), "{text}");
     // Inherited fields: pick keeps grasp's success and episode, overrides goal_2.
     let pick = p.task("pick").expect("pick");
-    assert_eq!(pick.episode.steps(&p.scene), 1666);
+    assert_eq!(pick.episode.control_steps(&p.scene), 1666);
     assert_eq!(pick.placements.len(), 2);
     assert_eq!(pick.placements[0].entity, kcac::reward::Entity::Block1);
     // Rules: the paper's three arms, M(0.5) is the medium arm.
     let rules = p.rules_named("paper").expect("rules");
-    let arm = rules.arm_for(0.5).expect("covered");
+    let arm = &rules.arms[rules.arm_for(0.5).expect("covered")];
     assert_eq!(arm.after_episodes, Some(300));
     assert_eq!(
         arm.text,
@@ -83,9 +83,9 @@ fn the_paper_presence_vectors_and_similarities() {
     );
     assert_eq!(
         lr.ent_coef,
-        Some(model::EntCoef::Fixed(
-            kcac::num::Num::parse("1e-3").unwrap()
-        ))
+        Some(model::EntCoef::Fixed {
+            value: kcac::num::Num::parse("1e-3").unwrap()
+        })
     );
 }
 
@@ -110,10 +110,7 @@ fn the_three_stage_curricula_resolve() {
             ..
         })
     ));
-    assert_eq!(
-        c.seeds.as_ref().map(|s| s.values.clone()),
-        Some(vec![0, 1, 2, 3, 4])
-    );
+    assert_eq!(c.seeds, [0, 1, 2, 3, 4]);
     let g = p.generate("for_stack").expect("generate");
     assert_eq!(
         (g.target.as_str(), g.from.len(), g.max_stages),

@@ -106,8 +106,8 @@ fn extends_replaces_placements_in_place_and_inherits_the_rest() {
     assert_eq!(weights(&c.reward), ["-750 end"]);
     assert_eq!(c.success.reduce, model::Reduce::Mean);
     assert_eq!(c.success.solved_above.text, "0.5");
-    assert_eq!(c.episode.steps(&p.scene), 166, "2 s at 83.3 Hz");
-    assert_eq!(p.task("b").unwrap().episode.steps(&p.scene), 1666);
+    assert_eq!(c.episode.control_steps(&p.scene), 166, "2 s at 83.3 Hz");
+    assert_eq!(p.task("b").unwrap().episode.control_steps(&p.scene), 1666);
     assert_eq!(p.task("b").unwrap().extends.as_deref(), Some("a"));
 }
 
@@ -116,7 +116,7 @@ fn the_scene_sets_the_control_rate() {
     let p = ok(&format!("scene {{ physics_hz 500 skip_frame 5 }}\n{LIB}task t {{ reward = 1 goal2 success = goal2 }}"));
     assert_eq!((p.scene.physics_hz, p.scene.skip_frame), (500, 5));
     assert_eq!(
-        p.task("t").unwrap().episode.steps(&p.scene),
+        p.task("t").unwrap().episode.control_steps(&p.scene),
         2000,
         "default 20 s at 100 Hz"
     );
@@ -192,8 +192,8 @@ fn rule_arms_keep_their_text_bounds_and_actions() {
     assert_eq!(r.arms[0].loc.line, 3);
     assert!(!r.arms[0].hi.inclusive && r.arms[0].lo.inclusive);
     assert_eq!(r.arms[1].after_episodes, None);
-    assert_eq!(r.arm_for(0.45).unwrap().loc.line, 4);
-    assert_eq!(r.metric, "cosine");
+    assert_eq!(r.arms[r.arm_for(0.45).unwrap()].loc.line, 4);
+    assert_eq!(r.metric, model::SimilarityMetric::Cosine);
 }
 
 #[test]
@@ -207,8 +207,8 @@ fn transfer_on_the_stage_line_is_per_stage_and_on_its_own_line_curriculum_wide()
     assert!(per.weights && per.buffer && !per.alpha && !per.optimizer);
     let wide = c.transfer.unwrap();
     assert!(!wide.weights && !wide.buffer);
-    assert_eq!(c.seeds.as_ref().unwrap().values, [0, 3, 7]);
-    assert_eq!(c.evaluation.unwrap().every_episodes, 0);
+    assert_eq!(c.seeds, [0, 3, 7]);
+    assert_eq!(c.evaluation.every_episodes, 0);
 }
 
 #[test]
@@ -218,7 +218,7 @@ fn params_values() {
     assert_eq!(
         s.ent_coef,
         Some(model::EntCoef::Auto {
-            init: Some(kcac::num::Num::parse("0.1").unwrap())
+            init: kcac::num::Num::parse("0.1").unwrap()
         })
     );
     assert_eq!(
@@ -235,7 +235,10 @@ fn params_values() {
     );
     assert_eq!(
         p.params_set("q").unwrap().ent_coef,
-        Some(model::EntCoef::Auto { init: None })
+        Some(model::EntCoef::Auto {
+            init: kcac::num::Num::parse("1").unwrap()
+        }),
+        "`auto` alone starts at Stable-Baselines' 1"
     );
 }
 

@@ -1,7 +1,7 @@
 //! What the golden cases mean: the rule arm fired at exactly a bound, a one-stage
 //! curriculum, a chain mixing written and derived values, and the paper's numbers.
 
-use kcac::analysis::builtin_default;
+use kcac::check::model::builtin_default;
 use kcac::plan::{self, CompileFailure, Origin, Plan, Transfer, Transition};
 use std::path::Path;
 

@@ -116,13 +116,11 @@ fn the_sweeps_in_curricula_check_clean_and_reach_the_model() {
             values: vec!["lr_1e5".into(), "lr_5e5".into(), "lr_1e4".into()]
         }
     );
-    let spec = kcac::sweep::spec_of(s);
-    assert_eq!(spec.points().len(), 9);
-    assert_eq!(spec.axes[0].at.line, s.axes[0].loc.line);
+    assert_eq!(s.points().len(), 9);
     let quick = Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula/quickstart.kcac");
     let p = check::load_program(&quick).unwrap_or_else(|_| panic!("quickstart.kcac checks"));
     let q = p.sweep("quick_grid").unwrap();
-    assert_eq!(q.seeds.as_ref().map(|s| s.values.clone()), Some(vec![0, 1]));
+    assert_eq!(q.seeds, Some(vec![0, 1]));
 }
 
 #[test]

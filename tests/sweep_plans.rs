@@ -9,7 +9,7 @@ use std::path::Path;
 fn sweep(name: &str) -> Expansion {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula/sweeps.kcac");
     let (program, spec) = load_sweep(&file, name).expect("the sweep checks");
-    let compilation = plan::lower::lower(&program, "curricula/sweeps.kcac");
+    let compilation = plan::Compilation::new(program, "curricula/sweeps.kcac");
     expand(
         &spec,
         &FromCompilation {

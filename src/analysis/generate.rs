@@ -14,8 +14,8 @@
 //! A branch is cut when its episodes so far plus the shortest arm (the step into the target
 //! is still to come) already exceed the worst of the `top` chains kept.
 
-use super::model::RuleSet;
 use super::similarity::{Metric, TaskVectors};
+use crate::check::model::Rules;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::fmt;
@@ -28,7 +28,7 @@ pub struct GenerateRequest<'a> {
     pub target: &'a str,
     /// Candidate sub-tasks (order does not matter); the target is skipped if listed.
     pub candidates: Vec<String>,
-    pub rules: &'a RuleSet,
+    pub rules: &'a Rules,
     /// Stages in a chain, the target included (≥ 2).
     pub max_stages: usize,
     /// How many of the best chains to keep (≥ 1).
@@ -114,7 +114,7 @@ impl std::error::Error for GenerateError {}
 struct Search<'a> {
     tv: &'a TaskVectors,
     metric: Metric,
-    rules: &'a RuleSet,
+    rules: &'a Rules,
     target: usize,
     /// Candidate task indices sorted by similarity to the target (ascending).
     order: Vec<usize>,
@@ -132,7 +132,7 @@ struct Search<'a> {
 fn step(
     tv: &TaskVectors,
     metric: Metric,
-    rules: &RuleSet,
+    rules: &Rules,
     a: usize,
     b: usize,
 ) -> (f64, Option<(usize, u32)>) {
@@ -382,7 +382,7 @@ mod tests {
         ])
     }
 
-    fn req<'a>(rules: &'a RuleSet, from: &[&str], max_stages: usize) -> GenerateRequest<'a> {
+    fn req<'a>(rules: &'a Rules, from: &[&str], max_stages: usize) -> GenerateRequest<'a> {
         GenerateRequest {
             target: "stack",
             candidates: from.iter().map(|s| s.to_string()).collect(),

@@ -9,22 +9,22 @@
 //! The last stage has no successor, so its length must be written. An `until` stage before
 //! the last written without `at most` is capped by its arm's `after N episodes`.
 
-use super::model::{builtin_default, At, CurriculumSpec, LengthSpec, ParamsSpec, RuleSet};
 use super::similarity::{Metric, TaskVectors};
+use crate::check::model::{builtin_default, Curriculum, Length, Loc, ParamSet, Rules};
 use crate::vocab::{Origin, Params, Provenance, Stage, Transition};
 use std::fmt;
 
 /// A curriculum M cannot schedule, at the source position to blame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduleError {
-    pub at: At,
+    pub loc: Loc,
     pub message: String,
     pub help: Option<String>,
 }
 
 impl fmt::Display for ScheduleError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}: {}", self.at.line, self.message)?;
+        write!(f, "line {}: {}", self.loc.line, self.message)?;
         if let Some(h) = &self.help {
             write!(f, " (help: {h})")?;
         }
@@ -36,12 +36,12 @@ impl std::error::Error for ScheduleError {}
 
 /// What M reads besides the curriculum.
 pub struct ScheduleContext<'a> {
-    pub rules: &'a [RuleSet],
-    pub params: &'a [ParamsSpec],
+    pub rules: &'a [Rules],
+    pub params: &'a [ParamSet],
     pub vectors: &'a TaskVectors,
     /// Control steps per episode of a task (None: unknown task).
     pub episode_steps: &'a dyn Fn(&str) -> Option<u32>,
-    /// Display names of the compilation's files, by [`At::file`]; provenance names a file
+    /// Display names of the compilation's files, by [`Loc::file`]; provenance names a file
     /// only when it is not the root (index 0).
     pub files: &'a [String],
 }
@@ -56,15 +56,15 @@ struct Fired {
 }
 
 impl<'a> ScheduleContext<'a> {
-    fn rule_set(&self, name: &str) -> Option<&'a RuleSet> {
+    fn rule_set(&self, name: &str) -> Option<&'a Rules> {
         self.rules.iter().find(|r| r.name == name)
     }
 
-    fn params_set(&self, name: &str) -> Option<&'a ParamsSpec> {
+    fn params_set(&self, name: &str) -> Option<&'a ParamSet> {
         self.params.iter().find(|p| p.name == name)
     }
 
-    fn file(&self, at: At) -> Option<String> {
+    fn file(&self, at: Loc) -> Option<String> {
         if at.file == 0 {
             None
         } else {
@@ -72,29 +72,29 @@ impl<'a> ScheduleContext<'a> {
         }
     }
 
-    fn explicit(&self, at: At) -> Origin {
+    fn explicit(&self, at: Loc) -> Origin {
         Origin::Explicit {
             line: at.line,
             file: self.file(at),
         }
     }
 
-    fn derived(&self, set: &RuleSet, f: &Fired) -> Origin {
+    fn derived(&self, set: &Rules, f: &Fired) -> Origin {
         let arm = &set.arms[f.arm];
         Origin::Derived {
             rules: set.name.clone(),
             arm: arm.text.clone(),
-            line: arm.at.line,
+            line: arm.loc.line,
             from: f.from.clone(),
             to: f.to.clone(),
             similarity: f.similarity,
-            file: self.file(arm.at),
+            file: self.file(arm.loc),
         }
     }
 }
 
 /// The similarity measure a curriculum's transitions use: its rules' metric, else cosine.
-pub fn curriculum_metric(cur: &CurriculumSpec, rules: &[RuleSet]) -> Metric {
+pub fn curriculum_metric(cur: &Curriculum, rules: &[Rules]) -> Metric {
     cur.rules
         .as_ref()
         .and_then(|r| rules.iter().find(|s| s.name == r.name))
@@ -102,9 +102,9 @@ pub fn curriculum_metric(cur: &CurriculumSpec, rules: &[RuleSet]) -> Metric {
         .unwrap_or_default()
 }
 
-fn err(at: At, message: String, help: Option<&str>) -> ScheduleError {
+fn err(at: Loc, message: String, help: Option<&str>) -> ScheduleError {
     ScheduleError {
-        at,
+        loc: at,
         message,
         help: help.map(str::to_string),
     }
@@ -115,7 +115,7 @@ type ParamsChoice = (Params, Vec<String>, Origin);
 
 /// Run M over a curriculum: every stage resolved, or every problem found.
 pub fn schedule(
-    cur: &CurriculumSpec,
+    cur: &Curriculum,
     cx: &ScheduleContext<'_>,
 ) -> Result<Vec<Stage>, Vec<ScheduleError>> {
     let mut errors = Vec::new();
@@ -125,7 +125,7 @@ pub fn schedule(
             let found = cx.rule_set(&r.name);
             if found.is_none() {
                 errors.push(err(
-                    r.at,
+                    r.loc,
                     format!(
                         "curriculum `{}` names rules `{}`, which are not declared",
                         cur.name, r.name
@@ -138,7 +138,7 @@ pub fn schedule(
     };
     if cur.stages.is_empty() {
         errors.push(err(
-            cur.at,
+            cur.loc,
             format!("curriculum `{}` has no stages", cur.name),
             Some("add at least one `stage TASK for N episodes`"),
         ));
@@ -149,7 +149,7 @@ pub fn schedule(
         match cx.vectors.index(&st.task) {
             Some(i) => indices.push(i),
             None => errors.push(err(
-                st.at,
+                st.loc,
                 format!("stage names task `{}`, which is not declared", st.task),
                 None,
             )),
@@ -177,11 +177,11 @@ pub fn schedule(
             })),
             None => {
                 // Only a hand-built rule set gets here: the checker rejects gaps.
-                let needed = !matches!(pair[0].length, Some(LengthSpec::Episodes { .. }))
-                    || pair[1].params.is_none();
+                let needed = !matches!(pair[0].length, Some(Length::Episodes { .. }))
+                    || pair[1].with.is_none();
                 if needed {
                     errors.push(err(
-                        pair[1].at,
+                        pair[1].loc,
                         format!(
                             "no arm of rules `{}` holds similarity {:.3} of `{}` → `{}`",
                             set.name, s, pair[0].task, pair[1].task
@@ -210,13 +210,13 @@ pub fn schedule(
                     params,
                     filled,
                     Origin::Default {
-                        line: Some(d.at.line),
-                        file: cx.file(d.at),
+                        line: Some(d.loc.line),
+                        file: cx.file(d.loc),
                     },
                 ))
             }
             None => Err(err(
-                d.at,
+                d.loc,
                 format!(
                     "`default {}`: no params set `{}` is declared",
                     d.name, d.name
@@ -242,36 +242,36 @@ pub fn schedule(
         let mut provenance = Vec::with_capacity(2);
 
         // Length.
-        let no_arm_length = |what: &str, set: &RuleSet, f: &Fired| {
+        let no_arm_length = |what: &str, set: &Rules, f: &Fired| {
             let arm = &set.arms[f.arm];
             err(
-                st.at,
+                st.loc,
                 format!(
                     "stage `{}` has {what} and the arm that fires for sim({}, {}) = {:.3} (line {}: `{}`) gives no `after N episodes`",
-                    st.task, f.from, f.to, f.similarity, arm.at.line, arm.text
+                    st.task, f.from, f.to, f.similarity, arm.loc.line, arm.text
                 ),
                 Some("write the length on the stage, or `after N episodes` in the arm"),
             )
         };
         let transition = match (&st.length, arm_out) {
-            (Some(LengthSpec::Episodes { episodes, at }), _) => {
-                provenance.push(prov("length", cx.explicit(*at), Vec::new()));
+            (Some(Length::Episodes { episodes, loc }), _) => {
+                provenance.push(prov("length", cx.explicit(*loc), Vec::new()));
                 Some(Transition::Episodes {
                     episodes: *episodes,
                 })
             }
             (
-                Some(LengthSpec::Until {
+                Some(Length::Until {
                     metric,
                     cmp,
                     threshold,
                     window,
                     at_most,
-                    at,
+                    loc,
                 }),
                 arm,
             ) => {
-                provenance.push(prov("length", cx.explicit(*at), Vec::new()));
+                provenance.push(prov("length", cx.explicit(*loc), Vec::new()));
                 let cap = match (at_most, arm) {
                     (Some(n), _) => Some(*n),
                     (None, Some((f, set))) => match set.arms[f.arm].after_episodes {
@@ -287,7 +287,7 @@ pub fn schedule(
                     (None, None) => {
                         if i == last || cur.rules.is_none() {
                             errors.push(err(
-                                *at,
+                                *loc,
                                 format!(
                                     "stage `{}`: `until` needs `at most N episodes` here",
                                     st.task
@@ -323,13 +323,13 @@ pub fn schedule(
             (None, None) => {
                 if i == last {
                     errors.push(err(
-                        st.at,
+                        st.loc,
                         format!("the last stage (`{}`) has no length: no later stage to derive one from", st.task),
                         Some("write `for N episodes` or `until success >= X over K episodes, at most N episodes`"),
                     ));
                 } else if cur.rules.is_none() {
                     errors.push(err(
-                        st.at,
+                        st.loc,
                         format!(
                             "stage `{}` has no length and curriculum `{}` names no rules",
                             st.task, cur.name
@@ -342,15 +342,15 @@ pub fn schedule(
         };
 
         // Params.
-        let params: Option<ParamsChoice> = if let Some(w) = &st.params {
+        let params: Option<ParamsChoice> = if let Some(w) = &st.with {
             match cx.params_set(&w.name) {
                 Some(p) => {
                     let (params, filled) = p.resolve();
-                    Some((params, filled, cx.explicit(w.at)))
+                    Some((params, filled, cx.explicit(w.loc)))
                 }
                 None => {
                     errors.push(err(
-                        w.at,
+                        w.loc,
                         format!("`with {}`: no params set `{}` is declared", w.name, w.name),
                         None,
                     ));
@@ -366,7 +366,7 @@ pub fn schedule(
                 }
                 None => {
                     errors.push(err(
-                        set.arms[f.arm].at,
+                        set.arms[f.arm].loc,
                         format!("rule arm names params `{next}`, which are not declared"),
                         None,
                     ));
@@ -390,7 +390,7 @@ pub fn schedule(
         };
         let Some(steps) = (cx.episode_steps)(&st.task) else {
             errors.push(err(
-                st.at,
+                st.loc,
                 format!("task `{}` has no episode length", st.task),
                 None,
             ));
@@ -430,15 +430,15 @@ fn prov(field: &str, origin: Origin, filled: Vec<String>) -> Provenance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::model::{Named, StageSpec};
     use crate::analysis::test_support::paper_rules;
+    use crate::check::model::{Named, Stage as StageSpec};
     use crate::num::Num;
     use crate::vocab::{Cmp, Evaluation, Metric as StageMetric};
 
-    fn params() -> Vec<ParamsSpec> {
+    fn params() -> Vec<ParamSet> {
         ["lr_1e4", "lr_1e5"]
             .iter()
-            .map(|n| ParamsSpec {
+            .map(|n| ParamSet {
                 name: n.to_string(),
                 learning_rate: Some(Num::parse(&n[3..].replace("e", "e-")).unwrap()),
                 ..Default::default()
@@ -462,31 +462,31 @@ mod tests {
         )
     }
 
-    fn stage(task: &str, line: u32, length: Option<LengthSpec>, with: Option<&str>) -> StageSpec {
+    fn stage(task: &str, line: u32, length: Option<Length>, with: Option<&str>) -> StageSpec {
         StageSpec {
             task: task.into(),
-            at: At::line(line),
+            loc: Loc::line(line),
             length,
-            params: with.map(|w| Named {
+            with: with.map(|w| Named {
                 name: w.into(),
-                at: At::line(line),
+                loc: Loc::line(line),
             }),
             transfer: None,
         }
     }
 
-    fn curriculum(stages: Vec<StageSpec>, rules: bool, default: Option<&str>) -> CurriculumSpec {
-        CurriculumSpec {
+    fn curriculum(stages: Vec<StageSpec>, rules: bool, default: Option<&str>) -> Curriculum {
+        Curriculum {
             name: "c".into(),
             doc: None,
-            at: At::line(10),
+            loc: Loc::line(10),
             rules: rules.then(|| Named {
                 name: "paper".into(),
-                at: At::line(11),
+                loc: Loc::line(11),
             }),
             default: default.map(|d| Named {
                 name: d.into(),
-                at: At::line(12),
+                loc: Loc::line(12),
             }),
             stages,
             transfer: None,
@@ -498,7 +498,7 @@ mod tests {
         }
     }
 
-    fn run(cur: &CurriculumSpec) -> Result<Vec<Stage>, Vec<ScheduleError>> {
+    fn run(cur: &Curriculum) -> Result<Vec<Stage>, Vec<ScheduleError>> {
         let rules = [paper_rules()];
         let params = params();
         let tv = vectors();
@@ -516,10 +516,10 @@ mod tests {
         )
     }
 
-    fn episodes(n: u32) -> Option<LengthSpec> {
-        Some(LengthSpec::Episodes {
+    fn episodes(n: u32) -> Option<Length> {
+        Some(Length::Episodes {
             episodes: n,
-            at: At::line(20),
+            loc: Loc::line(20),
         })
     }
 
@@ -605,13 +605,13 @@ mod tests {
     #[test]
     fn until_without_cap_takes_the_arm_length() {
         let until = |at_most| {
-            Some(LengthSpec::Until {
+            Some(Length::Until {
                 metric: StageMetric::Success,
                 cmp: Cmp::Ge,
                 threshold: Num::parse("0.9").unwrap(),
                 window: 20,
                 at_most,
-                at: At::line(30),
+                loc: Loc::line(30),
             })
         };
         let cur = curriculum(

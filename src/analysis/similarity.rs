@@ -7,42 +7,9 @@
 //! appears under one arm of a gate does.
 
 use crate::reward::RewardItem;
-use std::fmt;
 
-/// How two tasks are compared.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Metric {
-    /// Cosine of the binary presence vectors: the paper's Eq. (7). The default.
-    #[default]
-    Cosine,
-    /// Cosine of the vectors of |weight| (the largest |total weight| over the branches).
-    WeightedCosine,
-    /// |A ∩ B| / |A ∪ B| of the sets of present components.
-    Jaccard,
-}
-
-impl Metric {
-    pub const ALL: [Metric; 3] = [Metric::Cosine, Metric::WeightedCosine, Metric::Jaccard];
-
-    /// The name used on the command line and in plans.
-    pub fn name(self) -> &'static str {
-        match self {
-            Metric::Cosine => "cosine",
-            Metric::WeightedCosine => "weighted_cosine",
-            Metric::Jaccard => "jaccard",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Metric> {
-        Metric::ALL.into_iter().find(|m| m.name() == name)
-    }
-}
-
-impl fmt::Display for Metric {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+/// The similarity measures live in the shared vocabulary (rules name one).
+pub use crate::vocab::SimilarityMetric as Metric;
 
 /// More distinct branch totals than this for one component and the component is simply
 /// counted as present (a reward would need dozens of nested gates to get here).

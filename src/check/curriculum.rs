@@ -71,7 +71,6 @@ impl Checker<'_> {
             alpha: false,
             optimizer: false,
             buffer: false,
-            loc: self.loc(file, t.span),
         };
         let mut ok = true;
         let mut seen: Vec<&str> = Vec::new();
@@ -138,9 +137,9 @@ impl Checker<'_> {
                 rules: None,
                 default: None,
                 stages: Vec::new(),
-                seeds: None,
+                seeds: model::DEFAULT_SEEDS.to_vec(),
                 transfer: None,
-                evaluation: None,
+                evaluation: model::DEFAULT_EVALUATION,
                 loc: self.loc(file, d.node.name.span),
             };
             let (mut s_rules, mut s_default, mut s_seeds, mut s_transfer, mut s_eval) =
@@ -151,18 +150,28 @@ impl Checker<'_> {
                 match item {
                     CurriculumItem::Rules { name, span } => {
                         if !self.twice(DUP, file, &mut s_rules, *span, "rules") {
-                            c.rules = self.uses(Kind::Rules, file, name);
+                            c.rules = self.uses(Kind::Rules, file, name).map(|name| model::Named {
+                                name,
+                                loc: self.loc(file, *span),
+                            });
                         }
                     }
                     CurriculumItem::Default { name, span } => {
                         if !self.twice(DUP, file, &mut s_default, *span, "default") {
-                            c.default = self.uses(Kind::Params, file, name);
+                            c.default =
+                                self.uses(Kind::Params, file, name)
+                                    .map(|name| model::Named {
+                                        name,
+                                        loc: self.loc(file, *span),
+                                    });
                         }
                     }
                     CurriculumItem::Stage(s) => stages.push(s),
                     CurriculumItem::Seeds(s) => {
                         if !self.twice(DUP, file, &mut s_seeds, s.span(), "seeds") {
-                            c.seeds = self.seeds(file, s);
+                            if let Some(seeds) = self.seeds(file, s) {
+                                c.seeds = seeds;
+                            }
                         }
                     }
                     CurriculumItem::Transfer(t) => {
@@ -172,16 +181,13 @@ impl Checker<'_> {
                     }
                     CurriculumItem::Evaluate(e) => {
                         if !self.twice(DUP, file, &mut s_eval, e.span(), "evaluate") {
-                            c.evaluation = match e {
-                                ast::Evaluate::Never { span } => Some(model::Evaluation {
+                            let evaluation = match e {
+                                ast::Evaluate::Never { .. } => Some(model::Evaluation {
                                     every_episodes: 0,
                                     episodes: 0,
-                                    loc: self.loc(file, *span),
                                 }),
                                 ast::Evaluate::Every {
-                                    every,
-                                    episodes,
-                                    span,
+                                    every, episodes, ..
                                 } => {
                                     let a = self.whole_count(
                                         file,
@@ -199,12 +205,14 @@ impl Checker<'_> {
                                         (Some(a), Some(b)) => Some(model::Evaluation {
                                             every_episodes: a,
                                             episodes: b,
-                                            loc: self.loc(file, *span),
                                         }),
                                         _ => None,
                                     }
                                 }
                             };
+                            if let Some(evaluation) = evaluation {
+                                c.evaluation = evaluation;
+                            }
                         }
                     }
                 }
@@ -223,7 +231,7 @@ impl Checker<'_> {
                 (None, _) => Derive::NoRules,
                 (Some(_), None) => Derive::Unknown,
                 (Some(_), Some(r)) => {
-                    let i = self.lookup(Kind::Rules, r).expect("resolved");
+                    let i = self.lookup(Kind::Rules, &r.name).expect("resolved");
                     let arms = &self.rules[i].node.arms;
                     if arms.iter().any(|a| {
                         a.actions
@@ -247,9 +255,10 @@ impl Checker<'_> {
         out
     }
 
-    pub(crate) fn seeds(&mut self, file: usize, s: &ast::Seeds) -> Option<model::Seeds> {
+    /// The seeds written, or `None` (after a diagnostic) when they are not valid.
+    pub(crate) fn seeds(&mut self, file: usize, s: &ast::Seeds) -> Option<Vec<u64>> {
         match s {
-            ast::Seeds::Count { count, span } => {
+            ast::Seeds::Count { count, .. } => {
                 let v = count.num.value;
                 if !(v.fract() == 0.0 && (1.0..=100_000.0).contains(&v)) {
                     self.range(
@@ -260,10 +269,7 @@ impl Checker<'_> {
                     return None;
                 }
                 let n = v as u32;
-                Some(model::Seeds {
-                    values: (0..n as u64).collect(),
-                    loc: self.loc(file, *span),
-                })
+                Some((0..n as u64).collect())
             }
             ast::Seeds::List { items, span } => {
                 if items.is_empty() {
@@ -302,10 +308,7 @@ impl Checker<'_> {
                     }
                     values.push(v as u64);
                 }
-                ok.then(|| model::Seeds {
-                    values,
-                    loc: self.loc(file, *span),
-                })
+                ok.then_some(values)
             }
         }
     }
@@ -356,7 +359,12 @@ impl Checker<'_> {
                         ok = false;
                         continue;
                     }
-                    with = self.uses(Kind::Params, file, params);
+                    with = self
+                        .uses(Kind::Params, file, params)
+                        .map(|name| model::Named {
+                            name,
+                            loc: self.loc(file, *span),
+                        });
                     ok &= with.is_some();
                 }
                 StageMod::Transfer(t) => {
@@ -583,7 +591,7 @@ impl Checker<'_> {
                     doc: d.item.doc.clone(),
                     target: target.expect("ok"),
                     from: from.expect("ok").0,
-                    rules: rules.expect("ok"),
+                    rules: Some(rules.expect("ok")),
                     max_stages,
                     loc: self.loc(file, name.span),
                 });

@@ -2,8 +2,9 @@
 //! checks. Everything here is valid (a [`Program`] exists only when there were no errors),
 //! resolved (names refer to declarations that exist, `extends` is applied) and lowered
 //! where the plan needs it (expressions are [`reward::Expr`], rewards are
-//! [`reward::RewardItem`]). The `plan` module lowers this into `plan::Plan`; `analysis`
-//! computes presence vectors and similarity from it.
+//! [`reward::RewardItem`]). This is the one model of a curriculum: `analysis` (similarity,
+//! M, G), `plan` (building `plan::Plan`), `sweep` and the CLI all read these types; tests and
+//! benchmarks build them by hand ([`Loc::line`]).
 //!
 //! Declaration order is kept everywhere: a file's imports (depth-first, in `import` order)
 //! come before its own declarations, and each file's declarations are in source order. Every declaration carries
@@ -13,19 +14,39 @@ use super::diagnostic::SourceFile;
 use crate::num::Num;
 use crate::reward::{self, Entity};
 use crate::syntax::Span;
-/// The plan's own types where the checked model means exactly the same.
-pub use crate::vocab::{Cmp, Metric, TargetEntropy};
+/// The shared vocabulary where the model means exactly the same.
+pub use crate::vocab::{
+    Cmp, EntCoef, Evaluation, Metric, Params, Reduce, SimilarityMetric, TargetEntropy, Transfer,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Where a declaration or setting was written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Loc {
-    /// Index into [`Program::files`].
+    /// Index into [`Program::files`] (0 = the root file).
     pub file: usize,
     pub span: Span,
     /// 1-based line of `span.start`.
     pub line: u32,
+}
+
+impl Loc {
+    /// A position known only by its line in the root file (hand-built models, tests).
+    pub fn line(line: u32) -> Loc {
+        Loc {
+            file: 0,
+            span: Span::default(),
+            line,
+        }
+    }
+}
+
+/// A name written at a place (`rules paper`, `default lr_1e4`, `with lr_1e5`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Named {
+    pub name: String,
+    pub loc: Loc,
 }
 
 /// A checked root file with everything it imports.
@@ -143,7 +164,7 @@ impl Type {
 }
 
 /// `component name = expr`. Components are always Scalar.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Component {
     pub name: String,
     pub doc: Option<String>,
@@ -154,7 +175,7 @@ pub struct Component {
 }
 
 /// A task with `extends` applied: every field is its effective value.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Task {
     pub name: String,
     pub doc: Option<String>,
@@ -201,7 +222,7 @@ impl Task {
 }
 
 /// `block_2 = [0.01, 0.08, 0.0325] jitter 0.02`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Placement {
     pub entity: Entity,
     /// A Vec3 expression (see `plan::Placement` for how it is evaluated).
@@ -211,16 +232,7 @@ pub struct Placement {
     pub loc: Loc,
 }
 
-/// How an episode's success value is reduced from the per-step values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Reduce {
-    /// The last step's value (default; the paper's fractional success).
-    Last,
-    Mean,
-    Max,
-}
-
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Success {
     /// Scalar; a component named here is inlined.
     pub expr: reward::Expr,
@@ -237,7 +249,7 @@ pub enum EpisodeUnit {
 }
 
 /// `episode 20 s` (the default, the benchmark's) or `episode 1666 steps`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Episode {
     pub length: Num,
     pub unit: EpisodeUnit,
@@ -246,31 +258,32 @@ pub struct Episode {
 }
 
 impl Episode {
-    /// Control steps per episode under `scene`: seconds are converted as the benchmark
-    /// does, `int(seconds / control_dt)` (20 s at 83.3 Hz = 1666), never below 1.
-    pub fn steps(&self, scene: &Scene) -> u32 {
+    /// Control steps per episode under `scene`: seconds become `int(seconds / dt)` as the
+    /// benchmark computes it (20 s at dt 0.012 → 1666), except that a product that is an
+    /// integer up to rounding noise counts as that integer (12 s → 1000, not 999).
+    pub fn control_steps(&self, scene: &Scene) -> u64 {
         match self.unit {
-            EpisodeUnit::Steps => self.length.value as u32,
-            EpisodeUnit::Seconds => {
-                let steps = (self.length.value / scene.control_dt() * (1.0 + 1e-12)).floor();
-                steps.clamp(1.0, u32::MAX as f64) as u32
-            }
+            EpisodeUnit::Steps => self.length.value as u64,
+            EpisodeUnit::Seconds => seconds_to_steps(self.length.value, scene),
         }
     }
 }
 
-/// `ent_coef 1e-3`, `ent_coef auto`, `ent_coef auto 0.1`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum EntCoef {
-    Fixed(Num),
-    /// Learned; `init` is the written start value (`None`: `auto` alone).
-    Auto {
-        init: Option<Num>,
-    },
+/// See [`Episode::control_steps`].
+fn seconds_to_steps(seconds: f64, scene: &Scene) -> u64 {
+    let exact = seconds * f64::from(scene.physics_hz) / f64::from(scene.skip_frame);
+    let nearest = exact.round();
+    if (exact - nearest).abs() <= 1e-9 * nearest.max(1.0) {
+        nearest as u64
+    } else {
+        exact.floor() as u64
+    }
 }
 
-/// `params name { ... }`: only the keys written are set; the plan fills the rest.
-#[derive(Debug, Clone)]
+/// `params name { ... }`: only the keys written are set; [`ParamSet::resolve`] fills the
+/// rest from [`builtin_default`]. `ent_coef auto` without a start value is stored as
+/// Stable-Baselines' start, 1.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct ParamSet {
     pub name: String,
     pub doc: Option<String>,
@@ -291,6 +304,69 @@ pub struct ParamSet {
     pub loc: Loc,
 }
 
+fn num(text: &str) -> Num {
+    Num::parse(text).expect("built-in default literals are valid numbers")
+}
+
+/// The built-in default: the benchmark's SAC baseline (CausalWorld `reproduce_experiments.py`,
+/// Stable-Baselines SAC): lr 1e-4, tau 1e-3, fixed ent_coef 1e-3, batch 256, buffer 1e6,
+/// gamma 0.95, learning_starts 1000, train_freq 1, gradient_steps 1, MLP [256, 256].
+pub fn builtin_default() -> Params {
+    Params {
+        name: "default".to_string(),
+        learning_rate: num("1e-4"),
+        tau: num("1e-3"),
+        gamma: num("0.95"),
+        ent_coef: EntCoef::Fixed { value: num("1e-3") },
+        target_entropy: TargetEntropy::Auto,
+        batch_size: 256,
+        buffer_size: 1_000_000,
+        learning_starts: 1000,
+        train_freq: 1,
+        gradient_steps: 1,
+        hidden: vec![256, 256],
+        n_step: 1,
+    }
+}
+
+impl ParamSet {
+    /// Fully resolved parameters and the keys that were filled from the built-in default
+    /// (in [`Params`] field order).
+    pub fn resolve(&self) -> (Params, Vec<String>) {
+        let d = builtin_default();
+        let mut filled = Vec::new();
+        macro_rules! pick {
+            ($field:ident) => {
+                match &self.$field {
+                    Some(v) => v.clone(),
+                    None => {
+                        filled.push(stringify!($field).to_string());
+                        d.$field.clone()
+                    }
+                }
+            };
+        }
+        let params = Params {
+            name: self.name.clone(),
+            learning_rate: pick!(learning_rate),
+            tau: pick!(tau),
+            gamma: pick!(gamma),
+            ent_coef: pick!(ent_coef),
+            target_entropy: pick!(target_entropy),
+            batch_size: pick!(batch_size),
+            buffer_size: pick!(buffer_size),
+            learning_starts: pick!(learning_starts),
+            train_freq: pick!(train_freq),
+            gradient_steps: pick!(gradient_steps),
+            hidden: pick!(hidden),
+            // An optional lever: not listed as filled when absent (plans without it stay
+            // as they were).
+            n_step: self.n_step.unwrap_or(d.n_step),
+        };
+        (params, filled)
+    }
+}
+
 /// One end of a rule arm's similarity interval.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bound {
@@ -298,27 +374,36 @@ pub struct Bound {
     pub inclusive: bool,
 }
 
+/// Similarities this close to a bound count as equal to it, so that a weighted cosine that
+/// comes out at 0.6499999999999999 still fires the `>= 0.65` arm. Binary cosine needs no
+/// help (see `analysis::similarity::TaskVectors::sim`); this only absorbs summation noise.
+pub const BOUND_TOLERANCE: f64 = 1e-9;
+
 /// `rules name { ... }`: the paper's M as arms over similarity in [0, 1].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Rules {
     pub name: String,
     pub doc: Option<String>,
-    /// `cosine` (default), `weighted_cosine` or `jaccard`.
-    pub metric: String,
+    /// The similarity measure the arms are written against (cosine unless stated).
+    pub metric: SimilarityMetric,
     /// Arms in written order; together they cover [0, 1] exactly once.
     pub arms: Vec<RuleArm>,
     pub loc: Loc,
 }
 
 impl Rules {
-    /// The arm whose interval contains `similarity` (values outside [0, 1] are clamped).
-    pub fn arm_for(&self, similarity: f64) -> Option<&RuleArm> {
-        let s = similarity.clamp(0.0, 1.0);
-        self.arms.iter().find(|a| a.contains(s))
+    /// The index of the first arm whose interval holds `similarity`.
+    pub fn arm_for(&self, similarity: f64) -> Option<usize> {
+        self.arms.iter().position(|a| a.contains(similarity))
+    }
+
+    /// The shortest stage any arm gives (a lower bound on any derived pre-training stage).
+    pub fn min_after(&self) -> Option<u32> {
+        self.arms.iter().filter_map(|a| a.after_episodes).min()
     }
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RuleArm {
     /// Lower end; `similarity < x` has `lo = 0` inclusive.
     pub lo: Bound,
@@ -328,29 +413,27 @@ pub struct RuleArm {
     pub after_episodes: Option<u32>,
     /// `next P`: the params set of the following stage.
     pub next: Option<String>,
-    /// The arm as written (`similarity < 0.45 => after 60 episodes, next lr_1e4`).
+    /// The arm as written, on one line (`similarity < 0.45 => after 60 episodes, next lr_1e4`).
     pub text: String,
     pub loc: Loc,
 }
 
 impl RuleArm {
+    /// Whether `s` lies in the arm's interval ([`BOUND_TOLERANCE`] at the ends).
     pub fn contains(&self, s: f64) -> bool {
-        let above = if self.lo.inclusive {
-            s >= self.lo.value.value
-        } else {
-            s > self.lo.value.value
+        let side = |b: &Bound, inside: bool| {
+            if (s - b.value.value).abs() <= BOUND_TOLERANCE {
+                b.inclusive
+            } else {
+                inside
+            }
         };
-        let below = if self.hi.inclusive {
-            s <= self.hi.value.value
-        } else {
-            s < self.hi.value.value
-        };
-        above && below
+        side(&self.lo, s > self.lo.value.value) && side(&self.hi, s < self.hi.value.value)
     }
 }
 
 /// A stage's own length, when written.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Length {
     /// `for N episodes`.
     Episodes { episodes: u32, loc: Loc },
@@ -366,68 +449,66 @@ pub enum Length {
     },
 }
 
-/// What crosses into a stage from the previous one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Transfer {
-    pub weights: bool,
-    pub alpha: bool,
-    pub optimizer: bool,
-    pub buffer: bool,
-    pub loc: Loc,
+impl Length {
+    pub fn loc(&self) -> Loc {
+        match self {
+            Length::Episodes { loc, .. } | Length::Until { loc, .. } => *loc,
+        }
+    }
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Stage {
     pub task: String,
     /// `None`: derived from the curriculum's rules (checked to be possible).
     pub length: Option<Length>,
     /// `with P`.
-    pub with: Option<String>,
+    pub with: Option<Named>,
     /// A `transfer` on the stage's own line; overrides the curriculum's.
     pub transfer: Option<Transfer>,
     pub loc: Loc,
 }
 
-/// `seeds 5` (0..5) or `seeds [0, 3, 7]`.
-#[derive(Debug, Clone)]
-pub struct Seeds {
-    pub values: Vec<u64>,
-    pub loc: Loc,
-}
+/// Evaluate every 50 training episodes, 5 episodes each, when a curriculum does not say.
+pub const DEFAULT_EVALUATION: Evaluation = Evaluation {
+    every_episodes: 50,
+    episodes: 5,
+};
 
-/// `evaluate every N episodes for K episodes` (`every_episodes = 0`: `evaluate never`).
-#[derive(Debug, Clone, Copy)]
-pub struct Evaluation {
-    pub every_episodes: u32,
-    pub episodes: u32,
-    pub loc: Loc,
-}
+/// Seeds when a curriculum does not say: one run, seed 0.
+pub const DEFAULT_SEEDS: [u64; 1] = [0];
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Curriculum {
     pub name: String,
     pub doc: Option<String>,
-    pub rules: Option<String>,
+    pub rules: Option<Named>,
     /// `default P`: the params of the first stage and of stages nothing else sets.
-    pub default: Option<String>,
+    pub default: Option<Named>,
     /// At least one; every stage but the last has a length or can derive one from `rules`;
     /// the last has `for N` or `until ... at most N`.
     pub stages: Vec<Stage>,
-    pub seeds: Option<Seeds>,
+    /// `seeds 5` (0..5) or `seeds [0, 3, 7]`; [`DEFAULT_SEEDS`] when not written.
+    pub seeds: Vec<u64>,
     /// Curriculum-wide transfer (a `transfer` line of its own).
     pub transfer: Option<Transfer>,
-    pub evaluation: Option<Evaluation>,
+    /// `evaluate every N episodes for K episodes` (`every_episodes = 0`: `evaluate never`);
+    /// [`DEFAULT_EVALUATION`] when not written.
+    pub evaluation: Evaluation,
     pub loc: Loc,
 }
 
-/// `generate name { target T  from A, B  rules R  at most N stages }`.
-#[derive(Debug, Clone)]
+/// `generate name { target T  from A, B  rules R  at most N stages }`, or the same request
+/// made on the command line (`kcacc generate`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Generate {
     pub name: String,
     pub doc: Option<String>,
     pub target: String,
+    /// Candidate sub-tasks; empty = every other task of the compilation.
     pub from: Vec<String>,
-    pub rules: String,
+    /// Always set in a checked file; a command-line request may leave it to the only rules.
+    pub rules: Option<String>,
     /// Stages including the target; `None`: no limit given.
     pub max_stages: Option<u32>,
     pub loc: Loc,
@@ -438,19 +519,21 @@ pub struct Generate {
 
 /// `sweep NAME { ... }`: a base curriculum and the axes to vary. Names are resolved and
 /// every stage an axis names is a stage of the base curriculum (by position).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
     pub name: String,
     pub doc: Option<String>,
+    /// The base curriculum every job starts from.
     pub curriculum: String,
-    /// In the order written.
+    /// In the order written; the grid is their cartesian product, the first axis slowest.
     pub axes: Vec<SweepAxis>,
     /// `None`: the base curriculum's seeds.
-    pub seeds: Option<Seeds>,
+    pub seeds: Option<Vec<u64>>,
     pub loc: Loc,
 }
 
-#[derive(Debug, Clone)]
+/// One axis; overridden values point their provenance at its line.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SweepAxis {
     pub kind: SweepAxisKind,
     /// The axis line.
@@ -475,4 +558,77 @@ pub enum SweepAxisKind {
     },
     /// `rules [..]`.
     Rules { values: Vec<String> },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(physics_hz: u32, skip_frame: u32) -> Scene {
+        Scene {
+            physics_hz,
+            skip_frame,
+            ..Scene::default()
+        }
+    }
+
+    #[test]
+    fn seconds_become_whole_control_steps() {
+        let s = Scene::default();
+        assert_eq!(seconds_to_steps(20.0, &s), 1666);
+        assert_eq!(
+            seconds_to_steps(12.0, &s),
+            1000,
+            "an integer up to rounding noise"
+        );
+        assert_eq!(seconds_to_steps(2.0, &s), 166);
+        assert_eq!(seconds_to_steps(6.0, &scene(250, 10)), 150);
+        assert_eq!(seconds_to_steps(20.0, &scene(250, 10)), 500);
+        assert_eq!(seconds_to_steps(0.001, &s), 0);
+    }
+
+    fn arm(lo: (&str, bool), hi: (&str, bool)) -> RuleArm {
+        let b = |(v, inclusive): (&str, bool)| Bound {
+            value: Num::parse(v).unwrap(),
+            inclusive,
+        };
+        RuleArm {
+            lo: b(lo),
+            hi: b(hi),
+            after_episodes: None,
+            next: None,
+            text: String::new(),
+            loc: Loc::line(1),
+        }
+    }
+
+    #[test]
+    fn arms_are_exact_at_bounds_up_to_summation_noise() {
+        let low = arm(("0", true), ("0.45", false));
+        let mid = arm(("0.45", true), ("0.65", false));
+        let high = arm(("0.65", true), ("1", true));
+        assert!(low.contains(0.0) && low.contains(0.4499) && !low.contains(0.45));
+        assert!(mid.contains(0.45) && mid.contains(0.6499) && !mid.contains(0.65));
+        assert!(high.contains(0.65) && high.contains(1.0));
+        // Summation noise right under a bound belongs to the bound.
+        assert!(high.contains(0.65 - 1e-12) && !mid.contains(0.65 - 1e-12));
+    }
+
+    #[test]
+    fn params_are_filled_from_the_builtin_default() {
+        let set = ParamSet {
+            name: "lr_1e5".into(),
+            learning_rate: Some(Num::parse("1e-5").unwrap()),
+            batch_size: Some(1024),
+            ..Default::default()
+        };
+        let (p, filled) = set.resolve();
+        assert_eq!(p.name, "lr_1e5");
+        assert_eq!(p.learning_rate.text, "1e-5");
+        assert_eq!(p.batch_size, 1024);
+        assert_eq!(p.tau.text, "1e-3");
+        assert_eq!(p.hidden, vec![256, 256]);
+        assert!(!filled.contains(&"learning_rate".to_string()));
+        assert_eq!(filled.len(), 9);
+    }
 }

@@ -202,12 +202,13 @@ impl Checker<'_> {
                     }
                     "ent_coef" => {
                         set.ent_coef = match v {
-                            ParamValue::Auto { init: None, .. } => {
-                                Some(EntCoef::Auto { init: None })
-                            }
+                            // Stable-Baselines' `auto` starts the learned coefficient at 1.
+                            ParamValue::Auto { init: None, .. } => Some(EntCoef::Auto {
+                                init: crate::num::Num::parse("1").expect("a valid literal"),
+                            }),
                             ParamValue::Auto { init: Some(n), .. } if n.num.value > 0.0 => {
                                 Some(EntCoef::Auto {
-                                    init: Some(n.num.clone()),
+                                    init: n.num.clone(),
                                 })
                             }
                             ParamValue::Auto { init: Some(n), .. } => {
@@ -232,7 +233,7 @@ impl Checker<'_> {
                             }
                             ParamValue::Number(_) => self
                                 .number_in(file, key, v, |x| x > 0.0, "must be greater than 0")
-                                .map(EntCoef::Fixed),
+                                .map(|value| EntCoef::Fixed { value }),
                         }
                     }
                     "target_entropy" => {

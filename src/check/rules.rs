@@ -8,7 +8,11 @@ use crate::num::Num;
 use crate::syntax::ast::{CmpOp, RuleAction, RuleCond};
 use crate::syntax::Span;
 
-pub(crate) const METRICS: [&str; 3] = ["cosine", "weighted_cosine", "jaccard"];
+pub(crate) const METRICS: [&str; 3] = [
+    model::SimilarityMetric::ALL[0].name(),
+    model::SimilarityMetric::ALL[1].name(),
+    model::SimilarityMetric::ALL[2].name(),
+];
 
 fn zero() -> Num {
     Num {
@@ -49,7 +53,7 @@ impl Checker<'_> {
         for i in 0..self.rules.len() {
             let d = self.rules[i];
             let file = d.file;
-            let mut metric = "cosine".to_string();
+            let mut metric = model::SimilarityMetric::default();
             for (k, m) in d.node.metrics.iter().enumerate() {
                 if k > 0 {
                     self.error(
@@ -61,8 +65,8 @@ impl Checker<'_> {
                     );
                     continue;
                 }
-                if METRICS.contains(&m.name.as_str()) {
-                    metric = m.name.clone();
+                if let Some(known) = model::SimilarityMetric::from_name(&m.name) {
+                    metric = known;
                 } else {
                     let help = match did_you_mean(&m.name, &METRICS) {
                         Some(s) => {

@@ -73,8 +73,8 @@ fn fail(code: u8, message: impl std::fmt::Display) -> ExitCode {
 
 /// The checked compilation the jobs are built from; the root file is named as given, as
 /// `kcacc plan` names it.
-fn compilation(program: &kcac::check::Program, file: &std::path::Path) -> Compilation {
-    kcac::plan::lower::lower(program, &file.to_string_lossy().replace('\\', "/"))
+fn compilation(program: kcac::check::Program, file: &std::path::Path) -> Compilation {
+    Compilation::new(program, &file.to_string_lossy().replace('\\', "/"))
 }
 
 pub fn run(args: Args) -> ExitCode {
@@ -104,7 +104,7 @@ pub fn run(args: Args) -> ExitCode {
         }
         Err(e @ LoadError::NoSweep { .. }) => return fail(2, e),
     };
-    let compilation = compilation(&program, &args.file);
+    let compilation = compilation(program, &args.file);
     let exp = match expand(
         &spec,
         &FromCompilation {

@@ -8,56 +8,26 @@
 use super::ir::{
     Component, Evaluation, Placement, Plan, Scene, Similarity, Source, Success, Task, PLAN_VERSION,
 };
-use crate::analysis::model::{At, CurriculumSpec, GenerateSpec, ParamsSpec, RuleSet};
 use crate::analysis::schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 use crate::analysis::similarity::{self, Metric, TaskVectors};
-use crate::num::Num;
-use crate::reward::{Expr, RewardItem};
+use crate::check::model::{self as m, Curriculum, Loc, Program};
 use crate::sim::ActionMode;
+use sha2::{Digest, Sha256};
 
-#[derive(Debug, Clone, PartialEq)]
-pub struct ComponentDecl {
-    pub name: String,
-    pub doc: Option<String>,
-    pub expr: Expr,
-}
-
-/// `episode 20 s` or `episode 1666 steps`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum EpisodeLength {
-    Seconds(Num),
-    Steps(u32),
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct TaskDecl {
-    pub name: String,
-    pub doc: Option<String>,
-    pub at: At,
-    /// In the order written (`extends` resolved: the parent's first, overridden in place).
-    pub placements: Vec<Placement>,
-    pub reward: Vec<RewardItem>,
-    pub success: Success,
-    pub episode: EpisodeLength,
-}
-
-/// Everything the plan needs, resolved by the checker, in declaration order.
-#[derive(Debug, Clone, PartialEq)]
+/// A checked program with what its plans record about their source: the root file as given,
+/// every file's display name and the sources' digest. The program itself is the checked
+/// model, unchanged; `generate` and sweeps add curricula to it.
+#[derive(Debug, Clone)]
 pub struct Compilation {
     /// The root file as given on the command line.
     pub file: String,
-    /// Display names of every file in load order (the root first); [`At::file`] indexes it.
+    /// Display names of every file in load order (the root first); [`Loc::file`] indexes it.
     pub files: Vec<String>,
     /// SHA-256 of the root file and every imported file, concatenated in load order.
     pub sha256: String,
+    /// The plan's scene (physics, control timing, action mode).
     pub scene: Scene,
-    /// Every declared component, used or not.
-    pub components: Vec<ComponentDecl>,
-    pub tasks: Vec<TaskDecl>,
-    pub params: Vec<ParamsSpec>,
-    pub rules: Vec<RuleSet>,
-    pub curricula: Vec<CurriculumSpec>,
-    pub generates: Vec<GenerateSpec>,
+    pub program: Program,
 }
 
 /// The benchmark's physics: 250 Hz, the policy every 3 physics steps (83.3 Hz, dt 0.012 s).
@@ -72,19 +42,6 @@ pub fn scene(physics_hz: u32, skip_frame: u32) -> Scene {
         control_dt: f64::from(skip_frame) / f64::from(physics_hz),
         action: ActionMode::default(),
         action_rate: None,
-    }
-}
-
-/// Control steps in an episode of `seconds`: int(seconds / dt) as the benchmark computes it
-/// (20 s at dt 0.012 → 1666), except that a product that is an integer up to rounding noise
-/// counts as that integer (12 s → 1000, not 999).
-pub fn seconds_to_steps(seconds: f64, scene: &Scene) -> u64 {
-    let exact = seconds * f64::from(scene.physics_hz) / f64::from(scene.skip_frame);
-    let nearest = exact.round();
-    if (exact - nearest).abs() <= 1e-9 * nearest.max(1.0) {
-        nearest as u64
-    } else {
-        exact.floor() as u64
     }
 }
 
@@ -106,7 +63,7 @@ pub enum BuildError {
     /// A task's episode length is not a positive number of control steps.
     Episode {
         task: String,
-        at: At,
+        loc: Loc,
         message: String,
     },
 }
@@ -137,8 +94,8 @@ impl std::fmt::Display for BuildError {
                 }
                 Ok(())
             }
-            BuildError::Episode { task, at, message } => {
-                write!(f, "line {}: task `{task}`: {message}", at.line)
+            BuildError::Episode { task, loc, message } => {
+                write!(f, "line {}: task `{task}`: {message}", loc.line)
             }
         }
     }
@@ -146,62 +103,129 @@ impl std::fmt::Display for BuildError {
 
 impl std::error::Error for BuildError {}
 
+/// SHA-256 of every file's text, concatenated in load order.
+pub fn sha256_of(program: &Program) -> String {
+    let mut h = Sha256::new();
+    for f in &program.files {
+        h.update(f.text.as_bytes());
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `a/b/../c` → `a/c`, lexically (imports are named relative to the importer, so paths pile
+/// up `..`; provenance shows the short form).
+pub fn normalize(path: &str) -> String {
+    let absolute = path.starts_with('/');
+    let mut parts: Vec<&str> = Vec::new();
+    for seg in path.split('/') {
+        match seg {
+            "" | "." => {}
+            ".." => {
+                if parts.last().is_some_and(|p| *p != "..") {
+                    parts.pop();
+                } else if !absolute {
+                    parts.push("..");
+                }
+            }
+            s => parts.push(s),
+        }
+    }
+    let joined = parts.join("/");
+    if absolute {
+        format!("/{joined}")
+    } else if joined.is_empty() {
+        ".".to_string()
+    } else {
+        joined
+    }
+}
+
 impl Compilation {
+    /// A checked program; `file` is the root as the user gave it.
+    pub fn new(program: Program, file: &str) -> Compilation {
+        let files = program
+            .files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                if i == 0 {
+                    file.to_string()
+                } else {
+                    normalize(&f.name())
+                }
+            })
+            .collect();
+        let written = &program.scene;
+        Compilation {
+            file: file.to_string(),
+            files,
+            sha256: sha256_of(&program),
+            scene: Scene {
+                action: written.action,
+                action_rate: written.action_rate(),
+                ..scene(written.physics_hz, written.skip_frame)
+            },
+            program,
+        }
+    }
+
     /// The components used by some task, in declaration order.
     pub fn basis(&self) -> Vec<String> {
-        let declared: Vec<String> = self.components.iter().map(|c| c.name.clone()).collect();
-        similarity::basis(&declared, self.tasks.iter().map(|t| t.reward.as_slice()))
+        let declared: Vec<String> = self
+            .program
+            .components
+            .iter()
+            .map(|c| c.name.clone())
+            .collect();
+        similarity::basis(
+            &declared,
+            self.program.tasks.iter().map(|t| t.reward.as_slice()),
+        )
     }
 
     pub fn vectors(&self) -> TaskVectors {
         TaskVectors::new(
             self.basis(),
-            self.tasks
+            self.program
+                .tasks
                 .iter()
                 .map(|t| (t.name.as_str(), t.reward.as_slice())),
         )
     }
 
-    pub fn task(&self, name: &str) -> Option<&TaskDecl> {
-        self.tasks.iter().find(|t| t.name == name)
-    }
-
-    pub fn rule_set(&self, name: &str) -> Option<&RuleSet> {
-        self.rules.iter().find(|r| r.name == name)
-    }
-
     pub fn curriculum_names(&self) -> Vec<String> {
-        self.curricula.iter().map(|c| c.name.clone()).collect()
+        self.program
+            .curricula
+            .iter()
+            .map(|c| c.name.clone())
+            .collect()
     }
 
     /// The curricula declared in the root file itself (not in an import).
     pub fn own_curriculum_names(&self) -> Vec<String> {
-        self.curricula
+        self.program
+            .curricula
             .iter()
-            .filter(|c| c.at.file == 0)
+            .filter(|c| c.loc.file == 0)
             .map(|c| c.name.clone())
             .collect()
     }
 
     /// Control steps per episode of a task.
-    pub fn episode_steps(&self, task: &TaskDecl) -> Result<u32, BuildError> {
+    pub fn episode_steps(&self, task: &m::Task) -> Result<u32, BuildError> {
         let bad = |message: String| BuildError::Episode {
             task: task.name.clone(),
-            at: task.at,
+            loc: task.loc,
             message,
         };
-        let steps = match &task.episode {
-            EpisodeLength::Steps(n) => u64::from(*n),
-            EpisodeLength::Seconds(s) => {
-                if !(s.value > 0.0) {
-                    return Err(bad(format!(
-                        "episode {} s is not a positive duration",
-                        s.text
-                    )));
-                }
-                seconds_to_steps(s.value, &self.scene)
-            }
-        };
+        let length = &task.episode.length;
+        if task.episode.unit == m::EpisodeUnit::Seconds && !(length.value > 0.0) {
+            return Err(bad(format!(
+                "episode {} s is not a positive duration",
+                length.text
+            )));
+        }
+        let steps = task.episode.control_steps(&self.program.scene);
         if steps == 0 {
             return Err(bad(format!(
                 "the episode is shorter than one control step ({} s)",
@@ -215,9 +239,10 @@ impl Compilation {
     /// Pick the curriculum a plan is for: by name; or, with `None`, the only one the root file
     /// declares (or the only one of the compilation, when the root declares none).
     /// `Ok(None)` when the compilation has none and none was asked for.
-    pub fn select(&self, curriculum: Option<&str>) -> Result<Option<&CurriculumSpec>, BuildError> {
+    pub fn select(&self, curriculum: Option<&str>) -> Result<Option<&Curriculum>, BuildError> {
         match curriculum {
             Some(name) => self
+                .program
                 .curricula
                 .iter()
                 .find(|c| c.name == name)
@@ -228,12 +253,12 @@ impl Compilation {
                 }),
             // The root file's own curricula first: an import's are reachable by name.
             None => {
-                let own: Vec<&CurriculumSpec> =
-                    self.curricula.iter().filter(|c| c.at.file == 0).collect();
-                match (own.as_slice(), self.curricula.len()) {
+                let curricula = &self.program.curricula;
+                let own: Vec<&Curriculum> = curricula.iter().filter(|c| c.loc.file == 0).collect();
+                match (own.as_slice(), curricula.len()) {
                     ([only], _) => Ok(Some(only)),
                     ([], 0) => Ok(None),
-                    ([], 1) => Ok(Some(&self.curricula[0])),
+                    ([], 1) => Ok(Some(&curricula[0])),
                     _ => Err(BuildError::AmbiguousCurriculum {
                         available: self.curriculum_names(),
                     }),
@@ -247,30 +272,30 @@ impl Compilation {
     pub fn plan(&self, curriculum: Option<&str>) -> Result<Plan, BuildError> {
         let cur = self.select(curriculum)?;
         let metric = cur
-            .map(|c| curriculum_metric(c, &self.rules))
+            .map(|c| curriculum_metric(c, &self.program.rules))
             .unwrap_or(Metric::Cosine);
         self.plan_for(cur, metric)
     }
 
-    fn plan_for(&self, cur: Option<&CurriculumSpec>, metric: Metric) -> Result<Plan, BuildError> {
+    fn plan_for(&self, cur: Option<&Curriculum>, metric: Metric) -> Result<Plan, BuildError> {
         let basis = self.basis();
+        let program = &self.program;
         let vectors = TaskVectors::new(
             basis.clone(),
-            self.tasks
+            program
+                .tasks
                 .iter()
                 .map(|t| (t.name.as_str(), t.reward.as_slice())),
         );
-        let mut steps = Vec::with_capacity(self.tasks.len());
-        for t in &self.tasks {
+        let mut steps = Vec::with_capacity(program.tasks.len());
+        for t in &program.tasks {
             steps.push(self.episode_steps(t)?);
         }
         let components = basis
             .iter()
             .map(|name| {
-                let c = self
-                    .components
-                    .iter()
-                    .find(|c| &c.name == name)
+                let c = program
+                    .component(name)
                     .expect("the basis only holds declared components");
                 Component {
                     name: c.name.clone(),
@@ -279,7 +304,7 @@ impl Compilation {
                 }
             })
             .collect();
-        let tasks = self
+        let tasks = program
             .tasks
             .iter()
             .zip(&vectors.presence)
@@ -291,7 +316,11 @@ impl Compilation {
                 placements: ordered_placements(&t.placements),
                 reward: t.reward.clone(),
                 reward_scale: self.scene.control_dt,
-                success: t.success.clone(),
+                success: Success {
+                    expr: t.success.expr.clone(),
+                    reduce: t.success.reduce,
+                    solved_above: t.success.solved_above.clone(),
+                },
                 episode_steps: *steps,
             })
             .collect();
@@ -313,14 +342,15 @@ impl Compilation {
             ),
             Some(c) => {
                 let lookup = |task: &str| {
-                    self.tasks
+                    program
+                        .tasks
                         .iter()
                         .position(|t| t.name == task)
                         .map(|i| steps[i])
                 };
                 let cx = ScheduleContext {
-                    rules: &self.rules,
-                    params: &self.params,
+                    rules: &program.rules,
+                    params: &program.params,
                     vectors: &vectors,
                     episode_steps: &lookup,
                     files: &self.files,
@@ -359,14 +389,15 @@ impl Compilation {
 }
 
 /// Blocks first, then goals, each in the order written (the order the runner applies them).
-pub fn ordered_placements(placements: &[Placement]) -> Vec<Placement> {
-    let mut out: Vec<Placement> = placements
-        .iter()
-        .filter(|p| p.entity.is_block())
-        .cloned()
-        .collect();
-    out.extend(placements.iter().filter(|p| !p.entity.is_block()).cloned());
-    out
+pub fn ordered_placements(placements: &[m::Placement]) -> Vec<Placement> {
+    let plan = |p: &m::Placement| Placement {
+        entity: p.entity,
+        position: p.position.clone(),
+        jitter_xy: p.jitter.clone(),
+    };
+    let blocks = placements.iter().filter(|p| p.entity.is_block());
+    let goals = placements.iter().filter(|p| !p.entity.is_block());
+    blocks.chain(goals).map(plan).collect()
 }
 
 #[cfg(test)]
@@ -375,12 +406,6 @@ mod tests {
 
     #[test]
     fn benchmark_episode_is_1666_steps() {
-        let s = benchmark_scene();
-        assert_eq!(s.control_dt, 0.012);
-        assert_eq!(seconds_to_steps(20.0, &s), 1666);
-        assert_eq!(seconds_to_steps(12.0, &s), 1000);
-        assert_eq!(seconds_to_steps(6.0, &scene(250, 10)), 150);
-        assert_eq!(seconds_to_steps(20.0, &scene(250, 10)), 500);
-        assert_eq!(seconds_to_steps(0.001, &s), 0);
+        assert_eq!(benchmark_scene().control_dt, 0.012);
     }
 }

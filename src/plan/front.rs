@@ -4,10 +4,8 @@
 use super::compilation::{BuildError, Compilation};
 use super::ir::Plan;
 use super::load::{load_plan, PlanLoadError, PlanLoadErrorKind};
-use super::lower::lower;
-use crate::analysis::model::At;
+use crate::check::model::Loc;
 use crate::check::{self, Diagnostic, SourceFile};
-use crate::syntax::Span;
 use std::fmt;
 use std::path::Path;
 use std::sync::Arc;
@@ -79,9 +77,9 @@ impl Loaded {
         })
     }
 
-    fn at_diag(&self, d: Diagnostic, at: At, label: &str) -> Diagnostic {
+    fn at_diag(&self, d: Diagnostic, at: Loc, label: &str) -> Diagnostic {
         match self.sources.get(at.file) {
-            Some(f) if at.span.1 > at.span.0 => d.at(f, Span::new(at.span.0, at.span.1), label),
+            Some(f) if at.span.end > at.span.start => d.at(f, at.span, label),
             _ => d,
         }
     }
@@ -120,13 +118,13 @@ impl Loaded {
                     if let Some(h) = &s.help {
                         d = d.with_help(h.clone());
                     }
-                    self.at_diag(d, s.at, "here")
+                    self.at_diag(d, s.loc, "here")
                 })
                 .collect(),
-            BuildError::Episode { task, at, message } => {
+            BuildError::Episode { task, loc, message } => {
                 let d =
                     Diagnostic::error("kcac::plan::episode", format!("task `{task}`: {message}"));
-                vec![self.at_diag(d, *at, "this task")]
+                vec![self.at_diag(d, *loc, "this task")]
             }
         }
     }
@@ -141,8 +139,8 @@ pub fn load_compilation(path: &Path) -> Result<Loaded, CompileFailure> {
         Some(program) => {
             let shown = path.to_string_lossy().replace('\\', "/");
             Ok(Loaded {
-                compilation: lower(&program, &shown),
                 sources: program.files.clone(),
+                compilation: Compilation::new(program, &shown),
                 warnings: out.diagnostics,
             })
         }

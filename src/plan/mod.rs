@@ -9,18 +9,16 @@ mod front;
 pub mod ir;
 pub mod json_pos;
 mod load;
-pub mod lower;
 mod tagged;
 mod write;
 
+pub use crate::check::model::{DEFAULT_EVALUATION, DEFAULT_SEEDS};
 pub use compilation::{
-    benchmark_scene, ordered_placements, scene, seconds_to_steps, BuildError, Compilation,
-    ComponentDecl, EpisodeLength, TaskDecl,
+    benchmark_scene, normalize, ordered_placements, scene, sha256_of, BuildError, Compilation,
 };
 pub use front::{
     compile_file, load_compilation, plan_from_path, CompileFailure, Loaded, PlanSourceError,
 };
 pub use ir::*;
 pub use load::{load_plan, parse_plan, validate, Issue, PlanLoadError, PlanLoadErrorKind};
-pub use lower::{DEFAULT_EVALUATION, DEFAULT_SEEDS};
 pub use write::{plan_to_json, value_to_json};

@@ -6,8 +6,8 @@
 //! `with P`, a rules axis the curriculum's `rules R`. Provenance points at the sweep's line.
 
 use super::expand::PlanCompiler;
-use super::spec::{AxisKind, AxisValue, GridPoint, SweepSpec};
-use crate::analysis::{At, CurriculumSpec, LengthSpec, Named};
+use super::spec::{AxisValue, GridPoint};
+use crate::check::model::{Curriculum, Length, Loc, Named, Sweep, SweepAxisKind};
 use crate::plan::{validate, BuildError, Compilation, Plan};
 
 /// Builds job plans from a checked compilation.
@@ -16,7 +16,7 @@ pub struct FromCompilation<'a> {
 }
 
 impl FromCompilation<'_> {
-    fn place(&self, at: At) -> String {
+    fn place(&self, at: Loc) -> String {
         let file = self
             .compilation
             .files
@@ -30,12 +30,12 @@ impl FromCompilation<'_> {
             BuildError::Schedule { errors, .. } => errors
                 .into_iter()
                 .map(|e| match e.help {
-                    Some(h) => format!("{}: {} (help: {h})", self.place(e.at), e.message),
-                    None => format!("{}: {}", self.place(e.at), e.message),
+                    Some(h) => format!("{}: {} (help: {h})", self.place(e.loc), e.message),
+                    None => format!("{}: {}", self.place(e.loc), e.message),
                 })
                 .collect(),
-            BuildError::Episode { task, at, message } => {
-                vec![format!("{}: task `{task}`: {message}", self.place(at))]
+            BuildError::Episode { task, loc, message } => {
+                vec![format!("{}: task `{task}`: {message}", self.place(loc))]
             }
             other => vec![other.to_string()],
         }
@@ -43,11 +43,7 @@ impl FromCompilation<'_> {
 }
 
 /// Write a point's values into a copy of the base curriculum.
-pub fn apply(
-    spec: &SweepSpec,
-    point: &GridPoint,
-    cur: &mut CurriculumSpec,
-) -> Result<(), Vec<String>> {
+pub fn apply(spec: &Sweep, point: &GridPoint, cur: &mut Curriculum) -> Result<(), Vec<String>> {
     let mut errors = Vec::new();
     for (axis, value) in spec.axes.iter().zip(&point.values) {
         let stage_of = |idx: usize, task: &str, errors: &mut Vec<String>| -> Option<usize> {
@@ -64,26 +60,26 @@ pub fn apply(
             }
         };
         match (&axis.kind, value) {
-            (AxisKind::StageEpisodes { stage, .. }, AxisValue::Episodes(n)) => {
-                if let Some(i) = stage_of(stage.index, &stage.task, &mut errors) {
-                    cur.stages[i].length = Some(LengthSpec::Episodes {
+            (SweepAxisKind::StageEpisodes { stage, task, .. }, AxisValue::Episodes(n)) => {
+                if let Some(i) = stage_of(*stage, task, &mut errors) {
+                    cur.stages[i].length = Some(Length::Episodes {
                         episodes: *n,
-                        at: axis.at,
+                        loc: axis.loc,
                     });
                 }
             }
-            (AxisKind::StageParams { stage, .. }, AxisValue::Params(p)) => {
-                if let Some(i) = stage_of(stage.index, &stage.task, &mut errors) {
-                    cur.stages[i].params = Some(Named {
+            (SweepAxisKind::StageParams { stage, task, .. }, AxisValue::Params(p)) => {
+                if let Some(i) = stage_of(*stage, task, &mut errors) {
+                    cur.stages[i].with = Some(Named {
                         name: p.clone(),
-                        at: axis.at,
+                        loc: axis.loc,
                     });
                 }
             }
-            (AxisKind::Rules { .. }, AxisValue::Rules(r)) => {
+            (SweepAxisKind::Rules { .. }, AxisValue::Rules(r)) => {
                 cur.rules = Some(Named {
                     name: r.clone(),
-                    at: axis.at,
+                    loc: axis.loc,
                 });
             }
             (kind, value) => errors.push(format!("axis {kind:?} cannot take the value {value}")),
@@ -100,9 +96,10 @@ pub fn apply(
 }
 
 impl PlanCompiler for FromCompilation<'_> {
-    fn compile(&self, spec: &SweepSpec, point: &GridPoint) -> Result<Plan, Vec<String>> {
+    fn compile(&self, spec: &Sweep, point: &GridPoint) -> Result<Plan, Vec<String>> {
         let mut comp = self.compilation.clone();
         let Some(cur) = comp
+            .program
             .curricula
             .iter_mut()
             .find(|c| c.name == spec.curriculum)

@@ -7,7 +7,8 @@
 //! expansion, naming the jobs it came from.
 
 use super::id::{job_id, JobId};
-use super::spec::{settings_text, GridPoint, Setting, SweepSpec};
+use super::spec::{settings_text, GridPoint, Setting};
+use crate::check::model::Sweep;
 use crate::plan::{Plan, Source};
 use std::fmt;
 
@@ -15,14 +16,14 @@ use std::fmt;
 pub trait PlanCompiler {
     /// The plan of `point` (with every seed the job should run), or why it is invalid
     /// (one message per problem).
-    fn compile(&self, spec: &SweepSpec, point: &GridPoint) -> Result<Plan, Vec<String>>;
+    fn compile(&self, spec: &Sweep, point: &GridPoint) -> Result<Plan, Vec<String>>;
 }
 
 impl<F> PlanCompiler for F
 where
-    F: Fn(&SweepSpec, &GridPoint) -> Result<Plan, Vec<String>>,
+    F: Fn(&Sweep, &GridPoint) -> Result<Plan, Vec<String>>,
 {
-    fn compile(&self, spec: &SweepSpec, point: &GridPoint) -> Result<Plan, Vec<String>> {
+    fn compile(&self, spec: &Sweep, point: &GridPoint) -> Result<Plan, Vec<String>> {
         self(spec, point)
     }
 }
@@ -131,7 +132,7 @@ impl fmt::Display for ExpandError {
 impl std::error::Error for ExpandError {}
 
 /// Every job of a sweep, or every grid point that cannot be compiled.
-pub fn expand(spec: &SweepSpec, compiler: &dyn PlanCompiler) -> Result<Expansion, ExpandError> {
+pub fn expand(spec: &Sweep, compiler: &dyn PlanCompiler) -> Result<Expansion, ExpandError> {
     let points = spec.points();
     if points.is_empty() {
         return Err(ExpandError::EmptyGrid {

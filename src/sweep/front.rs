@@ -1,9 +1,7 @@
-//! From a `.kcac` file and a sweep's name to what expansion needs: the checked sweep as a
-//! [`SweepSpec`] and the checked compilation the jobs are built from.
+//! From a `.kcac` file and a sweep's name to what expansion needs: the checked sweep and the
+//! checked program the jobs are built from.
 
-use super::spec::{Axis, AxisKind, StageRef, SweepSpec};
-use crate::analysis::At;
-use crate::check::model::{Loc, Program, Sweep, SweepAxisKind};
+use crate::check::model::{Program, Sweep};
 use crate::check::Diagnostic;
 use std::fmt;
 use std::path::Path;
@@ -54,64 +52,11 @@ impl fmt::Display for LoadError {
 
 impl std::error::Error for LoadError {}
 
-fn at(loc: Loc) -> At {
-    At {
-        file: loc.file,
-        line: loc.line,
-        span: (loc.span.start, loc.span.end),
-    }
-}
-
-/// The checked sweep as expansion's plain data.
-pub fn spec_of(sweep: &Sweep) -> SweepSpec {
-    SweepSpec {
-        name: sweep.name.clone(),
-        doc: sweep.doc.clone(),
-        at: at(sweep.loc),
-        curriculum: sweep.curriculum.clone(),
-        axes: sweep
-            .axes
-            .iter()
-            .map(|a| Axis {
-                at: at(a.loc),
-                kind: match &a.kind {
-                    SweepAxisKind::StageEpisodes {
-                        stage,
-                        task,
-                        values,
-                    } => AxisKind::StageEpisodes {
-                        stage: StageRef {
-                            index: *stage,
-                            task: task.clone(),
-                        },
-                        values: values.clone(),
-                    },
-                    SweepAxisKind::StageParams {
-                        stage,
-                        task,
-                        values,
-                    } => AxisKind::StageParams {
-                        stage: StageRef {
-                            index: *stage,
-                            task: task.clone(),
-                        },
-                        values: values.clone(),
-                    },
-                    SweepAxisKind::Rules { values } => AxisKind::Rules {
-                        values: values.clone(),
-                    },
-                },
-            })
-            .collect(),
-        seeds: sweep.seeds.as_ref().map(|s| s.values.clone()),
-    }
-}
-
 /// Check `path` and find its sweep `name`.
-pub fn load_sweep(path: &Path, name: &str) -> Result<(Program, SweepSpec), LoadError> {
+pub fn load_sweep(path: &Path, name: &str) -> Result<(Program, Sweep), LoadError> {
     let program = crate::check::load_program(path).map_err(LoadError::Diagnostics)?;
     let spec = match program.sweep(name) {
-        Some(s) => spec_of(s),
+        Some(s) => s.clone(),
         None => {
             let available: Vec<String> = program.sweeps.iter().map(|s| s.name.clone()).collect();
             let suggestion = available

@@ -21,10 +21,10 @@ pub mod spec;
 
 pub use compile::FromCompilation;
 pub use expand::{expand, ExpandError, Expansion, Job, PlanCompiler, PointFailure};
-pub use front::{load_sweep, spec_of, LoadError};
+pub use front::{load_sweep, LoadError};
 pub use id::{job_id, JobId};
 pub use layout::{JobPaths, Manifest, ManifestJob, SweepDir};
 pub use local::{combined_report, run_local, Event, JobOutcome, JobRunner, LocalSummary};
 pub use process::{run_finished, ProcessRunner};
 pub use slurm::{write_slurm, SlurmFiles, SlurmOptions};
-pub use spec::{Axis, AxisKind, AxisValue, GridPoint, Setting, StageRef, SweepSpec};
+pub use spec::{settings_text, AxisValue, GridPoint, Setting};

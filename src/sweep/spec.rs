@@ -1,53 +1,8 @@
-//! A sweep as plain data: the base curriculum and the axes to vary, as the checker resolved
-//! them (names known, stages located), with the source positions that provenance points at.
-//!
-//! Tests and other callers build these by hand; `check` fills them from a `sweep` block.
+//! A sweep's grid: the checked `sweep` block (`check::model::Sweep`: the base curriculum and
+//! the axes to vary, names resolved, stages located) and the points of its cartesian product.
 
-use crate::analysis::At;
+use crate::check::model::{Sweep, SweepAxis, SweepAxisKind};
 use std::fmt;
-
-/// `sweep NAME { curriculum C  stage T for [..] episodes  stage T with [..]  rules [..]  seeds .. }`
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepSpec {
-    pub name: String,
-    pub doc: Option<String>,
-    pub at: At,
-    /// The base curriculum every job starts from.
-    pub curriculum: String,
-    /// In the order written; the grid is their cartesian product, the first axis slowest.
-    pub axes: Vec<Axis>,
-    /// The seeds every grid point runs; `None`: the base curriculum's.
-    pub seeds: Option<Vec<u64>>,
-}
-
-/// One axis: the thing varied and its values, in the order written.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Axis {
-    /// Where the axis is written; overridden values point their provenance here.
-    pub at: At,
-    pub kind: AxisKind,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum AxisKind {
-    /// `stage T for [a, b, ..] episodes`: the stage's length (replaces its `for`/`until`).
-    StageEpisodes { stage: StageRef, values: Vec<u32> },
-    /// `stage T with [P, Q, ..]`: the stage's params set (replaces its `with` or the
-    /// rule-derived `next`).
-    StageParams {
-        stage: StageRef,
-        values: Vec<String>,
-    },
-    /// `rules [R, S, ..]`: the curriculum's rules (M), so derived values change with them.
-    Rules { values: Vec<String> },
-}
-
-/// A stage of the base curriculum: its position (0-based) and its task, for people.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct StageRef {
-    pub index: usize,
-    pub task: String,
-}
 
 /// One value of one axis.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -66,32 +21,36 @@ impl fmt::Display for AxisValue {
     }
 }
 
-impl Axis {
+impl SweepAxis {
     /// How the axis is named in job listings: `grasp.episodes`, `stack.params`, `rules`.
     pub fn key(&self) -> String {
         match &self.kind {
-            AxisKind::StageEpisodes { stage, .. } => format!("{}.episodes", stage.task),
-            AxisKind::StageParams { stage, .. } => format!("{}.params", stage.task),
-            AxisKind::Rules { .. } => "rules".to_string(),
+            SweepAxisKind::StageEpisodes { task, .. } => format!("{task}.episodes"),
+            SweepAxisKind::StageParams { task, .. } => format!("{task}.params"),
+            SweepAxisKind::Rules { .. } => "rules".to_string(),
         }
     }
 
     pub fn values(&self) -> Vec<AxisValue> {
         match &self.kind {
-            AxisKind::StageEpisodes { values, .. } => {
+            SweepAxisKind::StageEpisodes { values, .. } => {
                 values.iter().copied().map(AxisValue::Episodes).collect()
             }
-            AxisKind::StageParams { values, .. } => {
+            SweepAxisKind::StageParams { values, .. } => {
                 values.iter().cloned().map(AxisValue::Params).collect()
             }
-            AxisKind::Rules { values } => values.iter().cloned().map(AxisValue::Rules).collect(),
+            SweepAxisKind::Rules { values } => {
+                values.iter().cloned().map(AxisValue::Rules).collect()
+            }
         }
     }
 
     pub fn len(&self) -> usize {
         match &self.kind {
-            AxisKind::StageEpisodes { values, .. } => values.len(),
-            AxisKind::StageParams { values, .. } | AxisKind::Rules { values } => values.len(),
+            SweepAxisKind::StageEpisodes { values, .. } => values.len(),
+            SweepAxisKind::StageParams { values, .. } | SweepAxisKind::Rules { values } => {
+                values.len()
+            }
         }
     }
 
@@ -108,10 +67,10 @@ pub struct GridPoint {
     pub values: Vec<AxisValue>,
 }
 
-impl SweepSpec {
+impl Sweep {
     /// Grid points in order; an axis without values makes the grid empty.
     pub fn points(&self) -> Vec<GridPoint> {
-        let axes: Vec<Vec<AxisValue>> = self.axes.iter().map(Axis::values).collect();
+        let axes: Vec<Vec<AxisValue>> = self.axes.iter().map(SweepAxis::values).collect();
         if axes.iter().any(Vec::is_empty) {
             return Vec::new();
         }
@@ -169,23 +128,18 @@ pub fn settings_text(settings: &[Setting]) -> String {
 mod tests {
     use super::*;
 
-    fn stage(index: usize, task: &str) -> StageRef {
-        StageRef {
-            index,
-            task: task.into(),
-        }
-    }
+    use crate::check::model::Loc;
 
-    fn spec(axes: Vec<AxisKind>) -> SweepSpec {
-        SweepSpec {
+    fn spec(axes: Vec<SweepAxisKind>) -> Sweep {
+        Sweep {
             name: "s".into(),
             doc: None,
-            at: At::line(1),
+            loc: Loc::line(1),
             curriculum: "c".into(),
             axes: axes
                 .into_iter()
-                .map(|kind| Axis {
-                    at: At::line(2),
+                .map(|kind| SweepAxis {
+                    loc: Loc::line(2),
                     kind,
                 })
                 .collect(),
@@ -196,12 +150,14 @@ mod tests {
     #[test]
     fn the_grid_is_the_product_with_the_first_axis_slowest() {
         let s = spec(vec![
-            AxisKind::StageEpisodes {
-                stage: stage(0, "grasp"),
+            SweepAxisKind::StageEpisodes {
+                stage: 0,
+                task: "grasp".into(),
                 values: vec![60, 300],
             },
-            AxisKind::StageParams {
-                stage: stage(1, "stack"),
+            SweepAxisKind::StageParams {
+                stage: 1,
+                task: "stack".into(),
                 values: vec!["a".into(), "b".into(), "c".into()],
             },
         ]);
@@ -228,7 +184,7 @@ mod tests {
     #[test]
     fn no_axes_is_one_point_and_an_empty_axis_is_none() {
         assert_eq!(spec(vec![]).points().len(), 1);
-        let s = spec(vec![AxisKind::Rules { values: vec![] }]);
+        let s = spec(vec![SweepAxisKind::Rules { values: vec![] }]);
         assert!(s.points().is_empty());
     }
 }

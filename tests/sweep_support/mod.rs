@@ -2,10 +2,11 @@
 //! layout and the runners are tested without the language front end.
 #![allow(dead_code)]
 
+use kcac::check::model::{Loc, Sweep, SweepAxis, SweepAxisKind};
 use kcac::num::Num;
 use kcac::plan::*;
 use kcac::reward::{Entity, Expr, RewardItem};
-use kcac::sweep::{AxisKind, AxisValue, GridPoint, StageRef, SweepSpec};
+use kcac::sweep::{AxisValue, GridPoint};
 
 pub fn num(t: &str) -> Num {
     Num::parse(t).unwrap()
@@ -116,30 +117,26 @@ pub fn lr_of(set: &str) -> &'static str {
 }
 
 /// The Figures 6–8 grid: grasp length × stack params, seeds 0..3.
-pub fn grasp_stack_spec(lengths: Vec<u32>, sets: &[&str], seeds: Vec<u64>) -> SweepSpec {
-    SweepSpec {
+pub fn grasp_stack_spec(lengths: Vec<u32>, sets: &[&str], seeds: Vec<u64>) -> Sweep {
+    Sweep {
         name: "grasp_stack_grid".into(),
         doc: None,
-        at: kcac::analysis::At::line(10),
+        loc: Loc::line(10),
         curriculum: "grasp_stack".into(),
         axes: vec![
-            kcac::sweep::Axis {
-                at: kcac::analysis::At::line(12),
-                kind: AxisKind::StageEpisodes {
-                    stage: StageRef {
-                        index: 0,
-                        task: "grasp".into(),
-                    },
+            SweepAxis {
+                loc: Loc::line(12),
+                kind: SweepAxisKind::StageEpisodes {
+                    stage: 0,
+                    task: "grasp".into(),
                     values: lengths,
                 },
             },
-            kcac::sweep::Axis {
-                at: kcac::analysis::At::line(13),
-                kind: AxisKind::StageParams {
-                    stage: StageRef {
-                        index: 1,
-                        task: "stack".into(),
-                    },
+            SweepAxis {
+                loc: Loc::line(13),
+                kind: SweepAxisKind::StageParams {
+                    stage: 1,
+                    task: "stack".into(),
                     values: sets.iter().map(|s| s.to_string()).collect(),
                 },
             },
@@ -150,13 +147,13 @@ pub fn grasp_stack_spec(lengths: Vec<u32>, sets: &[&str], seeds: Vec<u64>) -> Sw
 
 /// A compiler for two-stage grasp → stack curricula: stage lengths and params from the
 /// point; a length of 0 is refused the way the real compiler would.
-pub fn fake_compile(spec: &SweepSpec, point: &GridPoint) -> Result<Plan, Vec<String>> {
+pub fn fake_compile(spec: &Sweep, point: &GridPoint) -> Result<Plan, Vec<String>> {
     let mut grasp = 60u32;
     let mut stack_set = "lr_1e4".to_string();
     for (axis, value) in spec.axes.iter().zip(&point.values) {
         match (&axis.kind, value) {
-            (AxisKind::StageEpisodes { .. }, AxisValue::Episodes(n)) => grasp = *n,
-            (AxisKind::StageParams { .. }, AxisValue::Params(p)) => stack_set = p.clone(),
+            (SweepAxisKind::StageEpisodes { .. }, AxisValue::Episodes(n)) => grasp = *n,
+            (SweepAxisKind::StageParams { .. }, AxisValue::Params(p)) => stack_set = p.clone(),
             _ => {}
         }
     }
