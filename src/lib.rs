@@ -20,4 +20,5 @@ pub mod run;
 pub mod sim;
 pub mod sweep;
 pub mod syntax;
+pub mod text;
 pub mod vocab;

@@ -1,5 +1,6 @@
 //! `kcacc`: the command-line edge. Parses arguments (clap), calls the library, renders
-//! diagnostics (miette) and chooses exit codes: 0 clean, 1 errors found, 2 usage or I/O.
+//! diagnostics (miette); `cli::finish` chooses the exit code: 0 clean, 1 errors found, 2
+//! usage or I/O, 130 interrupted.
 
 mod cli;
 
@@ -48,15 +49,16 @@ fn main() -> ExitCode {
         }
     }
     let cli = Cli::parse();
-    match cli.command {
+    let outcome = match cli.command {
         Command::Check(a) => cli::check::run(a),
         Command::Plan(a) => cli::plan::run_plan(a),
         Command::Explain(a) => cli::plan::run_explain(a),
         Command::Similarity(a) => cli::plan::run_similarity(a),
         Command::Generate(a) => cli::plan::run_generate(a),
-        Command::Sim(a) => cli::sim::run(a),
+        Command::Sim(a) => return cli::sim::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Report(a) => cli::report::run(a),
         Command::Sweep(a) => cli::sweep::run(a),
-    }
+    };
+    cli::finish(outcome)
 }

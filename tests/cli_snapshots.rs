@@ -12,7 +12,9 @@ fn run(args: &[&str]) -> String {
     format!(
         "$ kcacc {}\nexit: {}\n--- stdout\n{}--- stderr\n{}",
         args.join(" "),
-        o.status.code().map_or("signal".to_string(), |c| c.to_string()),
+        o.status
+            .code()
+            .map_or("signal".to_string(), |c| c.to_string()),
         stdout(&o),
         stderr(&o)
     )
@@ -79,7 +81,12 @@ snapshot!(
     "nope"
 );
 snapshot!(plan_missing_file, "plan", "tests/no-such-file.kcac");
-snapshot!(check_clean, "check", "curricula/paper.kcac", "curricula/three_stage.kcac");
+snapshot!(
+    check_clean,
+    "check",
+    "curricula/paper.kcac",
+    "curricula/three_stage.kcac"
+);
 snapshot!(
     sweep_listing,
     "sweep",

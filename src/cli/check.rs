@@ -3,9 +3,9 @@
 //! error, 2 when an input cannot be read.
 
 use super::diagnostics::{self, Format};
+use super::{Exit, Failure, Outcome};
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,7 +20,7 @@ pub struct Args {
     pub deny_warnings: bool,
 }
 
-pub fn run(args: Args) -> ExitCode {
+pub fn run(args: Args) -> Outcome {
     let out = kcac::check::check_files(&args.files);
     diagnostics::emit(&out.diagnostics, args.format);
     let (errors, warnings) = (out.error_count(), out.warning_count());
@@ -34,10 +34,10 @@ pub fn run(args: Args) -> ExitCode {
         );
     }
     if !out.io_errors.is_empty() {
-        ExitCode::from(2)
+        Err(Failure::said(Exit::Usage))
     } else if errors > 0 || (args.deny_warnings && warnings > 0) {
-        ExitCode::from(1)
+        Err(Failure::said(Exit::Findings))
     } else {
-        ExitCode::SUCCESS
+        Ok(())
     }
 }

@@ -1,4 +1,6 @@
-//! One file per command family; each owns its clap arguments and its rendering.
+//! The command-line edge: one file per command family; each owns its clap arguments, calls
+//! the library and renders the result. Every command returns an [`Outcome`]; `main` turns it
+//! into the process's exit code with [`finish`], the one place where exit codes are chosen.
 
 pub mod check;
 pub mod diagnostics;
@@ -7,3 +9,61 @@ pub mod report;
 pub mod run;
 pub mod sim;
 pub mod sweep;
+
+use std::process::ExitCode;
+
+/// The exit codes other than success (docs/running.md): 1 the input has errors or there is
+/// no answer, 2 usage or I/O, 130 interrupted (checkpointed; `--resume` continues).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    Findings = 1,
+    Usage = 2,
+    Interrupted = 130,
+}
+
+/// A command that did not succeed: its exit code and what is left to say (`None` when the
+/// command already rendered it, e.g. as diagnostics).
+#[derive(Debug)]
+pub struct Failure {
+    pub code: Exit,
+    pub message: Option<String>,
+}
+
+pub type Outcome = Result<(), Failure>;
+
+impl Failure {
+    pub fn new(code: Exit, message: impl std::fmt::Display) -> Failure {
+        Failure {
+            code,
+            message: Some(message.to_string()),
+        }
+    }
+    /// Bad input content, or no answer: exit 1.
+    pub fn findings(message: impl std::fmt::Display) -> Failure {
+        Failure::new(Exit::Findings, message)
+    }
+    /// A usage or I/O problem: exit 2.
+    pub fn usage(message: impl std::fmt::Display) -> Failure {
+        Failure::new(Exit::Usage, message)
+    }
+    /// Already reported (diagnostics, a table of failures): only the code is left.
+    pub fn said(code: Exit) -> Failure {
+        Failure {
+            code,
+            message: None,
+        }
+    }
+}
+
+/// Print what a failure has left to say, as `error: ...` on stderr, and give its exit code.
+pub fn finish(outcome: Outcome) -> ExitCode {
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            if let Some(m) = f.message {
+                eprintln!("error: {m}");
+            }
+            ExitCode::from(f.code as u8)
+        }
+    }
+}

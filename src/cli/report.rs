@@ -3,10 +3,10 @@
 //! `summary.md`, printed) from run directories. A sweep directory (`kcacc sweep --local` or
 //! `--slurm`) stands for its grid points.
 
+use super::{Failure, Outcome};
 use kcac::report::{self, Band, ReportOptions};
 use kcac::sweep::layout::SweepDir;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -111,18 +111,12 @@ fn run_dirs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     Ok(dirs)
 }
 
-pub fn run(args: Args) -> ExitCode {
+pub fn run(args: Args) -> Outcome {
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| report::default_out(&args.runs));
-    let runs = match run_dirs(&args.runs) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let runs = run_dirs(&args.runs).map_err(Failure::usage)?;
     let opts = ReportOptions {
         out: out.clone(),
         window: args.window,
@@ -137,8 +131,9 @@ pub fn run(args: Args) -> ExitCode {
         merge_seeds: args.merge_seeds,
         budgets: args.budgets.clone(),
     };
-    match report::report(&runs, &opts) {
-        Ok(r) => {
+    let r = report::report(&runs, &opts).map_err(Failure::usage)?;
+    {
+        {
             println!("{}", r.markdown);
             let names: Vec<String> = r
                 .files
@@ -154,11 +149,7 @@ pub fn run(args: Args) -> ExitCode {
                 names.join(", "),
                 out.display()
             );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
         }
     }
+    Ok(())
 }

@@ -1,13 +1,13 @@
 //! `kcacc run FILE|PLAN|RUN_DIR`: train a curriculum, every stage and seed, into a run
 //! directory; Ctrl-C checkpoints and stops, `--resume` continues.
 
+use super::{Exit, Failure, Outcome};
 use kcac::plan::Plan;
 use kcac::run::backends::{self, SacAgent};
 use kcac::run::{
     self, Agent, AgentError, CheckpointEvery, Progress, RunOptions, SeedOutcome, StopAt, StopFlag,
 };
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -74,15 +74,14 @@ fn parse_every(s: &str) -> Result<CheckpointEvery, String> {
 }
 
 /// The plan to run and, when FILE is a run directory, that directory.
-fn load_input(args: &Args) -> Result<(Plan, Option<PathBuf>), ExitCode> {
+fn load_input(args: &Args) -> Result<(Plan, Option<PathBuf>), Failure> {
     let (path, run_dir) = if args.file.is_dir() {
         let plan = args.file.join(run::PLAN_JSON);
         if !plan.exists() {
-            eprintln!(
-                "error: {} is a directory without a plan.json (not a kcacc run directory)",
+            return Err(Failure::usage(format!(
+                "{} is a directory without a plan.json (not a kcacc run directory)",
                 args.file.display()
-            );
-            return Err(ExitCode::from(2));
+            )));
         }
         (plan, Some(args.file.clone()))
     } else {
@@ -92,11 +91,8 @@ fn load_input(args: &Args) -> Result<(Plan, Option<PathBuf>), ExitCode> {
     Ok((plan, run_dir))
 }
 
-pub fn run(args: Args) -> ExitCode {
-    let (mut plan, run_dir) = match load_input(&args) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+pub fn run(args: Args) -> Outcome {
+    let (mut plan, run_dir) = load_input(&args)?;
     if let Some(n) = args.seeds {
         plan.seeds = (0..n).collect();
     }
@@ -108,16 +104,11 @@ pub fn run(args: Args) -> ExitCode {
         .clone()
         .or(run_dir)
         .unwrap_or_else(|| Path::new("runs").join(&plan.curriculum));
-    let device = match backends::device(match args.device {
+    let device = backends::device(match args.device {
         DeviceArg::Cpu => "cpu",
         DeviceArg::Cuda => "cuda",
-    }) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    })
+    .map_err(Failure::usage)?;
     let stop = StopFlag::new();
     if let Err(e) = stop.install_signal_handler() {
         eprintln!("warning: cannot catch Ctrl-C ({e}); an interrupt will lose the current episode");
@@ -157,16 +148,13 @@ pub fn run(args: Args) -> ExitCode {
             out.display()
         );
     }
-    let summary = match run::run(&plan, &agents, &backends::task_env, &opts) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(match e {
-                run::RunError::EnvSetup { .. } | run::RunError::Plan(_) => 1,
-                _ => 2,
-            });
-        }
-    };
+    let summary = run::run(&plan, &agents, &backends::task_env, &opts).map_err(|e| {
+        let code = match e {
+            run::RunError::EnvSetup { .. } | run::RunError::Plan(_) => Exit::Findings,
+            _ => Exit::Usage,
+        };
+        Failure::new(code, e)
+    })?;
     let mut failed = false;
     for (seed, outcome) in &summary.seeds {
         let line = match outcome {
@@ -199,15 +187,15 @@ pub fn run(args: Args) -> ExitCode {
         eprintln!("kcacc run: to continue: kcacc run {dir} --resume");
     }
     if failed {
-        ExitCode::from(1)
+        Err(Failure::said(Exit::Findings))
     } else if summary.interrupted() {
-        ExitCode::from(130)
+        Err(Failure::said(Exit::Interrupted))
     } else {
         eprintln!(
             "kcacc run: done; logs in {} (plots: kcacc report {dir})",
             out.display()
         );
-        ExitCode::SUCCESS
+        Ok(())
     }
 }
 
@@ -232,11 +220,5 @@ fn previous_checkpoint_hint(e: &run::RunError) -> Option<String> {
 
 /// Quote a path for a shell command line when it needs it.
 fn shell_word(s: &str) -> String {
-    if s.chars()
-        .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,".contains(c))
-    {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', "'\\''"))
-    }
+    shlex::try_quote(s).map_or_else(|_| s.to_string(), |q| q.into_owned())
 }

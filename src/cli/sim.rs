@@ -100,7 +100,7 @@ pub struct Args {
 pub fn run(args: Args) -> ExitCode {
     let plan = match super::plan::plan_source(&args.file, args.curriculum.as_deref()) {
         Ok(p) => p,
-        Err(code) => return code,
+        Err(f) => return super::finish(Err(f)),
     };
     let mut env = match TaskEnv::new(&plan, &args.task) {
         Ok(env) => env,

@@ -4,6 +4,7 @@
 //! invalid curriculum, or a job failed; 2 for usage and I/O problems.
 
 use super::diagnostics::{self, Format};
+use super::{Exit, Failure, Outcome};
 use kcac::plan::Compilation;
 use kcac::sweep::layout::SweepDir;
 use kcac::sweep::slurm::{SlurmError, ARRAY_SCRIPT, COLLECT_SCRIPT};
@@ -13,7 +14,6 @@ use kcac::sweep::{
     FromCompilation, JobOutcome, LoadError, ProcessRunner, SlurmOptions,
 };
 use std::path::PathBuf;
-use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -66,18 +66,13 @@ pub struct Args {
     pub kcacc: Option<PathBuf>,
 }
 
-fn fail(code: u8, message: impl std::fmt::Display) -> ExitCode {
-    eprintln!("error: {message}");
-    ExitCode::from(code)
-}
-
 /// The checked compilation the jobs are built from; the root file is named as given, as
 /// `kcacc plan` names it.
 fn compilation(program: kcac::check::Program, file: &std::path::Path) -> Compilation {
     Compilation::new(program, &file.to_string_lossy().replace('\\', "/"))
 }
 
-pub fn run(args: Args) -> ExitCode {
+pub fn run(args: Args) -> Outcome {
     // (clap's `requires` counts a flag's implicit `false` as present, so say it here.)
     if !args.local && (args.jobs.is_some() || args.out.is_some()) {
         let which = if args.jobs.is_some() {
@@ -85,10 +80,9 @@ pub fn run(args: Args) -> ExitCode {
         } else {
             "--out"
         };
-        return fail(
-            2,
-            format!("{which} goes with --local (the Slurm directory is the DIR of --slurm)"),
-        );
+        return Err(Failure::usage(format!(
+            "{which} goes with --local (the Slurm directory is the DIR of --slurm)"
+        )));
     }
     let (program, spec) = match load_sweep(&args.file, &args.name) {
         Ok(x) => x,
@@ -100,20 +94,18 @@ pub fn run(args: Args) -> ExitCode {
                 args.file.display(),
                 diagnostics::counts(errors, ds.len() - errors)
             );
-            return ExitCode::from(1);
+            return Err(Failure::said(Exit::Findings));
         }
-        Err(e @ LoadError::NoSweep { .. }) => return fail(2, e),
+        Err(e @ LoadError::NoSweep { .. }) => return Err(Failure::usage(e)),
     };
     let compilation = compilation(program, &args.file);
-    let exp = match expand(
+    let exp = expand(
         &spec,
         &FromCompilation {
             compilation: &compilation,
         },
-    ) {
-        Ok(x) => x,
-        Err(e) => return fail(1, e),
-    };
+    )
+    .map_err(Failure::findings)?;
     let points = exp.jobs.last().map_or(0, |j| j.point + 1);
     let summary = format!(
         "sweep `{}`: {} job{} ({points} grid point{} × {} seed{})",
@@ -128,7 +120,7 @@ pub fn run(args: Args) -> ExitCode {
     if args.list {
         print!("{}", exp.listing());
         eprintln!("{summary}");
-        return ExitCode::SUCCESS;
+        return Ok(());
     }
 
     if let Some(dir) = &args.slurm {
@@ -141,28 +133,19 @@ pub fn run(args: Args) -> ExitCode {
             max_parallel: args.max_parallel,
         };
         // Options first: a typo must not leave a half-written directory behind.
-        if let Err(e) = options.validate() {
-            return fail(2, e);
-        }
-        let kcacc = match args
+        options.validate().map_err(Failure::usage)?;
+        let kcacc = args
             .kcacc
             .clone()
             .map(Ok)
             .unwrap_or_else(std::env::current_exe)
-        {
-            Ok(p) => p,
-            Err(e) => return fail(2, format!("cannot find this kcacc binary: {e}")),
-        };
+            .map_err(|e| Failure::usage(format!("cannot find this kcacc binary: {e}")))?;
         let sweep_dir = SweepDir::new(dir);
-        let manifest = match sweep_dir.write(&exp) {
-            Ok(m) => m,
-            Err(e) => return fail(2, e),
-        };
-        let files = match write_slurm(&sweep_dir, &manifest, &kcacc, &options) {
-            Ok(f) => f,
-            Err(SlurmError::Option(e)) => return fail(2, e),
-            Err(SlurmError::Layout(e)) => return fail(2, e),
-        };
+        let manifest = sweep_dir.write(&exp).map_err(Failure::usage)?;
+        let files = write_slurm(&sweep_dir, &manifest, &kcacc, &options).map_err(|e| match e {
+            SlurmError::Option(e) => Failure::usage(e),
+            SlurmError::Layout(e) => Failure::usage(e),
+        })?;
         let root = files
             .array
             .parent()
@@ -179,7 +162,7 @@ pub fn run(args: Args) -> ExitCode {
             "             sbatch --dependency=afterany:<array job id> {}",
             files.collect.display()
         );
-        return ExitCode::SUCCESS;
+        return Ok(());
     }
 
     run_here(&args, &exp, &summary)
@@ -193,20 +176,15 @@ fn plural(n: usize) -> &'static str {
     }
 }
 
-fn run_here(args: &Args, exp: &kcac::sweep::Expansion, summary: &str) -> ExitCode {
+fn run_here(args: &Args, exp: &kcac::sweep::Expansion, summary: &str) -> Outcome {
     let dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&exp.sweep));
     let sweep_dir = SweepDir::new(&dir);
-    let manifest = match sweep_dir.write(exp) {
-        Ok(m) => m,
-        Err(e) => return fail(2, e),
-    };
-    let kcacc = match std::env::current_exe() {
-        Ok(p) => p,
-        Err(e) => return fail(2, format!("cannot find this kcacc binary: {e}")),
-    };
+    let manifest = sweep_dir.write(exp).map_err(Failure::usage)?;
+    let kcacc = std::env::current_exe()
+        .map_err(|e| Failure::usage(format!("cannot find this kcacc binary: {e}")))?;
     let runner = ProcessRunner {
         kcacc,
         is_finished: run_finished,
@@ -266,22 +244,23 @@ fn run_here(args: &Args, exp: &kcac::sweep::Expansion, summary: &str) -> ExitCod
             job.seed
         );
     }
-    let mut code = if failed.is_empty() && stopped == 0 {
-        ExitCode::SUCCESS
+    let mut outcome = if failed.is_empty() && stopped == 0 {
+        Ok(())
     } else {
-        ExitCode::from(1)
+        Err(Failure::said(Exit::Findings))
     };
     if stopped > 0 {
         eprintln!("stopped; run the same command again to continue");
-        return code;
+        return outcome;
     }
     match combined_report(&sweep_dir, &manifest, &summary_run, &runner) {
         Ok(Some(out)) => eprintln!("report: {}", out.display()),
         Ok(None) => eprintln!("no job is complete: no report"),
         Err(e) => {
-            eprintln!("error: the combined report failed: {e}");
-            code = ExitCode::from(1);
+            outcome = Err(Failure::findings(format!(
+                "the combined report failed: {e}"
+            )))
         }
     }
-    code
+    outcome
 }

@@ -5,7 +5,9 @@
 //! file), [`plan_from_path`] (either, by extension), [`plan_to_json`] (the byte-stable text).
 
 mod compilation;
+pub mod explain;
 mod front;
+pub mod generated;
 pub mod ir;
 pub mod json_pos;
 mod load;

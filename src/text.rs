@@ -1,0 +1,56 @@
+//! Plain-text layout for terminals: columns aligned on character counts (task names and
+//! arrows are not ASCII), two spaces between columns, no trailing blanks.
+
+/// A header line and one line per row, each ending in a newline. Columns in `right` are
+/// right-aligned, the others left-aligned; a row shorter than the header leaves its last
+/// columns empty.
+pub fn aligned_table<S: AsRef<str>>(header: &[&str], rows: &[Vec<S>], right: &[usize]) -> String {
+    let mut width: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for row in rows {
+        for (k, cell) in row.iter().enumerate().take(width.len()) {
+            width[k] = width[k].max(cell.as_ref().chars().count());
+        }
+    }
+    let line = |cells: &mut dyn Iterator<Item = &str>| {
+        let mut l = String::new();
+        for (k, cell) in cells.enumerate() {
+            if k > 0 {
+                l.push_str("  ");
+            }
+            let pad = " ".repeat(width[k].saturating_sub(cell.chars().count()));
+            if right.contains(&k) {
+                l.push_str(&pad);
+                l.push_str(cell);
+            } else {
+                l.push_str(cell);
+                l.push_str(&pad);
+            }
+        }
+        let mut l = l.trim_end().to_string();
+        l.push('\n');
+        l
+    };
+    let mut out = line(&mut header.iter().copied());
+    for row in rows {
+        out.push_str(&line(&mut row.iter().map(AsRef::as_ref).take(width.len())));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::aligned_table;
+
+    #[test]
+    fn columns_align_on_characters_not_bytes() {
+        let rows = vec![
+            vec!["1".to_string(), "grasp → stack".into(), "60".into()],
+            vec!["10".to_string(), "a".into(), "1200".into()],
+        ];
+        let t = aligned_table(&["#", "chain", "episodes"], &rows, &[0, 2]);
+        assert_eq!(
+            t,
+            " #  chain          episodes\n 1  grasp → stack        60\n10  a                  1200\n"
+        );
+    }
+}
