@@ -1,6 +1,7 @@
 //! One failing example per diagnostic code (tests/diagnostics/<group>-<name>.kcac is an
 //! example of `kcac::<group>::<name>`), each rendered by miette and pinned as a snapshot.
 
+mod golden_support;
 use kcac::check::{self, codes::CODES};
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::path::{Path, PathBuf};
@@ -39,7 +40,8 @@ fn render(path: &Path) -> (String, Vec<&'static str>) {
 #[test]
 fn each_fixture_shows_its_code() {
     // Paths are given relative to the crate root (the test's working directory).
-    std::env::set_current_dir(manifest()).expect("cd");
+    golden_support::assert_in_crate_root();
+    golden_support::snapshots();
     insta::glob!("diagnostics/*.kcac", |abs| {
         let path = relative(abs);
         let (text, codes) = render(&path);

@@ -1,9 +1,10 @@
 //! What the compiler's commands print, whole, against reviewed snapshots
 //! (`tests/snapshots/cli_snapshots__*.snap`). A change in wording or layout shows up as a
-//! snapshot diff; accept it explicitly with `cargo insta review` (or `INSTA_UPDATE=always`
-//! locally, then review the diff). Under `CI=true` a changed snapshot fails.
+//! snapshot diff; accept it explicitly with `KCAC_BLESS=1 cargo test --test cli_snapshots`
+//! (or `cargo insta review`), then review the diff. Under `CI=true` a changed snapshot fails.
 
 mod cli_support;
+mod golden_support;
 use cli_support::{kcacc, stderr, stdout};
 
 /// Exit code, standard output and standard error of `kcacc ARGS`, in one text.
@@ -24,6 +25,7 @@ macro_rules! snapshot {
     ($name:ident, $($arg:expr),+) => {
         #[test]
         fn $name() {
+            golden_support::snapshots();
             insta::assert_snapshot!(run(&[$($arg),+]));
         }
     };

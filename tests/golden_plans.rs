@@ -9,6 +9,7 @@
 //! git diff tests/golden/plans
 //! ```
 
+mod golden_support;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -104,16 +105,8 @@ fn diff(old: &str, new: &str) -> String {
 #[test]
 fn golden_plans() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    std::env::set_current_dir(root).expect("the crate root");
-    let ci = std::env::var_os("CI").is_some_and(|v| v == "true");
-    let bless = std::env::var_os("KCAC_BLESS").is_some_and(|v| v == "1");
-    // CI checks; it never rewrites what it checks.
-    let bless = if bless && ci {
-        eprintln!("KCAC_BLESS=1 is ignored under CI=true");
-        false
-    } else {
-        bless
-    };
+    golden_support::assert_in_crate_root();
+    let bless = golden_support::bless();
     let mut failures = Vec::new();
     let mut checked = 0;
     for (src_dir, golden_dir) in SUITES {

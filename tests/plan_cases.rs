@@ -1,12 +1,13 @@
 //! What the golden cases mean: the rule arm fired at exactly a bound, a one-stage
 //! curriculum, a chain mixing written and derived values, and the paper's numbers.
 
+mod golden_support;
 use kcac::check::model::builtin_default;
 use kcac::plan::{self, CompileFailure, Origin, Plan, Transfer, Transition};
 use std::path::Path;
 
 fn compile(file: &str, curriculum: Option<&str>) -> Result<Plan, CompileFailure> {
-    std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).unwrap();
+    golden_support::assert_in_crate_root();
     plan::compile_file(Path::new(file), curriculum)
 }
 

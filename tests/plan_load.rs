@@ -1,13 +1,14 @@
 //! The plan loader rejects what the runner must never see, naming the JSON path and the
 //! line and column of the offending value.
 
+mod golden_support;
 use kcac::plan::{self, parse_plan, plan_to_json, value_to_json, PlanLoadError, PlanLoadErrorKind};
 use serde_json::{json, Value};
 use std::path::Path;
 
 fn compiled() -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    std::env::set_current_dir(root).unwrap();
+    golden_support::assert_in_crate_root();
     let p = plan::compile_file(Path::new("tests/golden/cases/mixed.kcac"), Some("mixed"))
         .expect("the case compiles");
     plan_to_json(&p)

@@ -6,6 +6,7 @@
 //! regenerate with `KCAC_BLESS=1 cargo test --test sweep_cli` and review the diff.
 
 mod cli_support;
+mod golden_support;
 use cli_support::{kcacc, stderr, stdout};
 
 use std::collections::BTreeMap;
@@ -16,18 +17,7 @@ fn root() -> &'static Path {
 }
 
 fn golden(name: &str, actual: &str) {
-    let path = root().join("tests/golden/sweeps").join(name);
-    if std::env::var_os("KCAC_BLESS").is_some() {
-        std::fs::write(&path, actual).unwrap();
-        return;
-    }
-    let expected = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (bless with KCAC_BLESS=1)", path.display()));
-    assert!(
-        expected == actual,
-        "{} differs (bless with KCAC_BLESS=1):\n{actual}",
-        path.display()
-    );
+    golden_support::assert_golden(&root().join("tests/golden/sweeps").join(name), actual);
 }
 
 /// job label (axis values and seed) → id, from a `--list` output.

@@ -2,6 +2,7 @@
 //! (`tests/golden/sweeps/errors/<code>.kcac`): the file gives exactly that one error, and
 //! its rendering is pinned (`tests/golden/sweeps/snapshots/`).
 
+mod golden_support;
 use kcac::check;
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::path::{Path, PathBuf};
@@ -40,6 +41,7 @@ fn each_error_example_gives_its_one_diagnostic() {
     found.sort();
     assert_eq!(found, CODES, "one example per code, no more, no less");
 
+    golden_support::snapshots();
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path("golden/sweeps/snapshots");
     settings.set_prepend_module_to_snapshot(false);
