@@ -6,7 +6,9 @@
 //! `run` (simulator + SAC + stage executor) → `report`.
 //! `reward` is the expression IR shared by the plan and the runner; `env` is the narrow
 //! environment interface that the simulator and the reference environments implement.
-//! Nothing here prints or renders diagnostics; the CLI (`src/main.rs`, `src/cli/`) does.
+//! Nothing here prints or renders diagnostics; the CLI (`src/main.rs`, `src/cli/`) does
+//! (enforced below; `run`'s progress and signal layer is the one exception).
+#![warn(clippy::print_stdout, clippy::print_stderr)]
 
 pub mod analysis;
 pub mod check;

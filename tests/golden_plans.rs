@@ -104,7 +104,6 @@ fn diff(old: &str, new: &str) -> String {
 
 #[test]
 fn golden_plans() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     golden_support::assert_in_crate_root();
     let bless = golden_support::bless();
     let mut failures = Vec::new();

@@ -213,7 +213,7 @@ fn generate_ranks_the_paper_chains_and_emits_a_curriculum_that_checks() {
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula/paper.kcac"))
             .unwrap();
     std::fs::write(&appended, format!("{paper}\n{block}")).unwrap();
-    let check = kcac::check::check_files(&[appended.clone()]);
+    let check = kcac::check::check_files(std::slice::from_ref(&appended));
     // Clean: no error anywhere and no warning about the generated block (the paper's file
     // has unused-declaration warnings of its own when it is the root).
     assert_eq!(check.error_count(), 0, "{:?}", check.diagnostics);
@@ -250,7 +250,7 @@ fn generate_ranks_the_paper_chains_and_emits_a_curriculum_that_checks() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.starts_with("import \""), "{text}");
-    let check = kcac::check::check_files(&[out.clone()]);
+    let check = kcac::check::check_files(std::slice::from_ref(&out));
     assert_eq!(check.error_count(), 0, "{:?}", check.diagnostics);
     for d in &check.diagnostics {
         let in_generated = d.file.as_ref().is_some_and(|f| f.path == out);

@@ -13,11 +13,13 @@ fn close(a: f32, b: f64) -> bool {
 
 /// A snapshot with a distinct, easily checked value in every field.
 fn snapshot() -> Observables {
-    let mut o = Observables::default();
-    o.time = 5.0;
-    o.joint_positions = [-1.57, 1.57, 0.0, 1.0, -1.2, 3.0, -0.285, 0.185, -3.0];
-    o.joint_velocities = [-50.0, 50.0, 0.0, 25.0, -25.0, 5.0, 1.0, 2.0, 3.0];
-    o.tips = [[0.5, -0.5, 0.0], [0.0, 0.25, 0.5], [0.1, 0.2, 0.25]];
+    let mut o = Observables {
+        time: 5.0,
+        joint_positions: [-1.57, 1.57, 0.0, 1.0, -1.2, 3.0, -0.285, 0.185, -3.0],
+        joint_velocities: [-50.0, 50.0, 0.0, 25.0, -25.0, 5.0, 1.0, 2.0, 3.0],
+        tips: [[0.5, -0.5, 0.0], [0.0, 0.25, 0.5], [0.1, 0.2, 0.25]],
+        ..Default::default()
+    };
     o.blocks[0] = BlockState {
         position: [0.0, 0.0, 0.0325],
         orientation: [0.0, 0.0, 0.0, 1.0],

@@ -84,7 +84,7 @@ impl Session {
         let bytes = read_limited(path)?;
         let index = self.files.len();
         self.by_path.insert(key, index);
-        let loaded = self.from_bytes(path.to_path_buf(), bytes);
+        let loaded = self.decode(path.to_path_buf(), bytes);
         self.files.push(loaded);
         self.resolve_imports(index);
         Ok(index)
@@ -96,7 +96,7 @@ impl Session {
         if let Ok(key) = std::fs::canonicalize(path) {
             self.by_path.insert(key, index);
         }
-        let loaded = self.from_bytes(path.to_path_buf(), text.into_bytes());
+        let loaded = self.decode(path.to_path_buf(), text.into_bytes());
         self.files.push(loaded);
         self.resolve_imports(index);
         index
@@ -112,7 +112,7 @@ impl Session {
         })
     }
 
-    fn from_bytes(&mut self, path: PathBuf, bytes: Vec<u8>) -> Loaded {
+    fn decode(&mut self, path: PathBuf, bytes: Vec<u8>) -> Loaded {
         let (text, bad_at) = match String::from_utf8(bytes) {
             Ok(t) => (t, None),
             Err(e) => {

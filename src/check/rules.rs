@@ -319,7 +319,7 @@ impl Checker<'_> {
             } else if starts_before {
                 // The overlap is [lo, min(reach, hi)].
                 let (ov_hi, ov_hi_incl) = if hi.value.value < reach.value.value
-                    || (hi.value.value == reach.value.value && !(hi.inclusive && !reach.inclusive))
+                    || (hi.value.value == reach.value.value && (!hi.inclusive || reach.inclusive))
                 {
                     (hi.value.clone(), hi.inclusive)
                 } else {

@@ -12,6 +12,9 @@ use std::collections::HashMap;
 
 const DUPLICATE: &str = "kcac::sweep::duplicate";
 
+/// The base curriculum of a sweep and its stages as written: (task, span, position).
+type BaseStages = (String, Vec<(String, Span, usize)>);
+
 impl Checker<'_> {
     pub(crate) fn sweeps_pass(&mut self) -> Vec<model::Sweep> {
         let mut out = Vec::new();
@@ -99,7 +102,7 @@ impl Checker<'_> {
             ok = false;
         }
         // The base curriculum's stages as written: (task, span) in order.
-        let stages: Option<(String, Vec<(String, Span, usize)>)> = base.map(|(c, _)| {
+        let stages: Option<BaseStages> = base.map(|(c, _)| {
             let cd = self.curricula[c];
             let list = cd
                 .node
@@ -230,7 +233,7 @@ impl Checker<'_> {
         &mut self,
         file: usize,
         task: &ast::Ident,
-        stages: Option<&(String, Vec<(String, Span, usize)>)>,
+        stages: Option<&BaseStages>,
     ) -> Option<usize> {
         // Without a (known) base curriculum there is nothing to check against; that error
         // is reported once, at the `curriculum` line.

@@ -35,7 +35,8 @@ fn handler() -> GraphicalReportHandler {
 }
 
 fn terminal_width() -> Option<usize> {
-    std::env::var("COLUMNS").ok()?.parse().ok()
+    let (terminal_size::Width(w), _) = terminal_size::terminal_size_of(std::io::stderr())?;
+    Some(usize::from(w))
 }
 
 /// The human rendering of one diagnostic (what `render` writes for it).

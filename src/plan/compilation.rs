@@ -109,7 +109,7 @@ pub fn sha256_of(program: &Program) -> String {
     for f in &program.files {
         h.update(f.text.as_bytes());
     }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    hex::encode(h.finalize())
 }
 
 /// `a/b/../c` → `a/c`, lexically (imports are named relative to the importer, so paths pile

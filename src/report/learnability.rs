@@ -176,7 +176,7 @@ fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnabi
         .iter()
         .filter(|e| e.stage < n)
         .map(|e| e.elapsed_s)
-        .last()
+        .next_back()
         .unwrap_or(0.0);
     let timed: Vec<&EpisodeRec> = episodes.iter().filter(|e| e.wall_s.is_finite()).collect();
     let wall: f64 = timed.iter().map(|e| e.wall_s).sum();

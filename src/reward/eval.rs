@@ -451,8 +451,10 @@ mod tests {
     }
 
     fn obs_with_tips(z: f64) -> Observables {
-        let mut o = Observables::default();
-        o.tips = [[0.0, 0.0, z]; 3];
+        let mut o = Observables {
+            tips: [[0.0, 0.0, z]; 3],
+            ..Default::default()
+        };
         o.blocks[1] = BlockState {
             position: [0.0, 0.0, 0.0],
             size: [0.065; 3],

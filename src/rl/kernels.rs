@@ -629,6 +629,8 @@ pub fn alpha_grad(
 }
 
 /// Soft TD target `y = r + (1 − done)·γ·(min(Q′₁, Q′₂) − α·logπ′)` into `y [rows]`.
+// One argument per term of the formula; a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn td_target(
     mode: Kernels,
     y: &Tensor,

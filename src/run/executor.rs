@@ -176,6 +176,9 @@ pub fn run(
     let results = Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..jobs {
+            // Not `while let`: its scrutinee's lock guard would live through the whole body
+            // and run the seeds one at a time.
+            #[allow(clippy::while_let_loop)]
             s.spawn(|| loop {
                 let Some(seed) = queue.lock().map(|mut q| q.pop_front()).unwrap_or(None) else {
                     break;

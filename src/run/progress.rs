@@ -1,6 +1,8 @@
 //! The live display: one indicatif line per seed (stage k/N and task, episode, env steps,
 //! moving-average success, steps/s, ETA). Hidden when stderr is not a terminal, so logs
 //! and CI output stay clean.
+// The one layer of the library that talks to the terminal (see src/lib.rs).
+#![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::VecDeque;

@@ -1,5 +1,7 @@
 //! The stop request shared by every seed: set by Ctrl-C / SIGTERM (installed by the CLI) or
 //! programmatically; the executor checks it after every control step.
+// The one layer of the library that talks to the terminal (see src/lib.rs).
+#![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;

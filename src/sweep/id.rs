@@ -76,6 +76,5 @@ pub fn job_id(plan: &Plan, seed: u64) -> JobId {
     h.update(b"\nseed=");
     h.update(seed.to_string().as_bytes());
     let digest = h.finalize();
-    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
-    JobId(hex[..JOB_ID_HEX_LEN].to_string())
+    JobId(hex::encode(digest)[..JOB_ID_HEX_LEN].to_string())
 }
