@@ -13,6 +13,7 @@ pub mod check;
 pub mod env;
 pub mod num;
 pub mod plan;
+pub mod render;
 pub mod report;
 pub mod reward;
 pub mod rl;

@@ -31,6 +31,8 @@ enum Command {
     Generate(cli::plan::GenerateArgs),
     /// Run one episode of a task in the built-in simulator: scripted, random, zero or a trained policy.
     Sim(cli::sim::Args),
+    /// Draw an episode as an animated GIF: run with a policy, or from a `sim --trace` file.
+    Render(cli::render::Args),
     /// Train a curriculum: every stage, every seed.
     Run(cli::run::Args),
     /// Plots and tables from run directories.
@@ -55,6 +57,7 @@ fn main() -> ExitCode {
         Command::Similarity(a) => cli::plan::run_similarity(a),
         Command::Generate(a) => cli::plan::run_generate(a),
         Command::Sim(a) => cli::sim::run(a),
+        Command::Render(a) => cli::render::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Report(a) => cli::report::run(a),
         Command::Sweep(a) => cli::sweep::run(a),

@@ -3,6 +3,7 @@
 pub mod check;
 pub mod diagnostics;
 pub mod plan;
+pub mod render;
 pub mod report;
 pub mod run;
 pub mod sim;

@@ -56,6 +56,10 @@ pub struct Args {
     /// several directories); their stages must match and no seed may repeat.
     #[arg(long)]
     pub merge_seeds: bool,
+    /// Leave out the animation of one evaluation episode per stage (`## What the policies
+    /// do`): for large sweeps.
+    #[arg(long)]
+    pub no_render: bool,
 }
 
 fn budget(s: &str) -> Result<u64, String> {
@@ -137,7 +141,7 @@ pub fn run(args: Args) -> ExitCode {
         merge_seeds: args.merge_seeds,
         budgets: args.budgets.clone(),
     };
-    match report::report(&runs, &opts) {
+    match kcac::render::report::report_with_episodes(&runs, &opts, !args.no_render) {
         Ok(r) => {
             println!("{}", r.markdown);
             let names: Vec<String> = r
@@ -158,7 +162,7 @@ pub fn run(args: Args) -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

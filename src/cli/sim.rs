@@ -2,15 +2,12 @@
 //! scripted, random, zero, or a trained one from a run's weights file.
 
 use clap::ValueEnum;
-use kcac::env::Env;
+use kcac::render::{self, Outputs, RenderOptions};
 use kcac::reward::overlap_fraction;
-use kcac::rl::{ActMode, Sac};
+use kcac::run::rollout::{self, RolloutError};
 use kcac::run::task_env::TaskEnv;
-use kcac::sim::scripted::ScriptParams;
-use kcac::sim::{ScriptGoal, ScriptedController};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use std::io::Write;
+use kcac::run::trace::{TraceError, TraceRecord, TraceWriter};
+use kcac::sim::ScriptGoal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -48,7 +45,7 @@ pub enum PolicyArg {
     Weights(PathBuf),
 }
 
-fn parse_policy(s: &str) -> Result<PolicyArg, String> {
+pub fn parse_policy(s: &str) -> Result<PolicyArg, String> {
     if let Ok(p) = Policy::from_str(s, true) {
         return Ok(PolicyArg::Named(p));
     }
@@ -92,9 +89,12 @@ pub struct Args {
     /// Reset seed (placement jitter; the random policy's actions).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Write one JSON line per control step to this file.
+    /// Write one JSON line per control step to this file (docs/render.md: the trace).
     #[arg(long)]
     pub trace: Option<PathBuf>,
+    /// Also draw the episode as an animated GIF here (as `kcacc render` does).
+    #[arg(long, value_name = "OUT.gif")]
+    pub render: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> ExitCode {
@@ -111,167 +111,79 @@ pub fn run(args: Args) -> ExitCode {
     };
     match episode(&mut env, &args) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Err((code, e)) => {
             eprintln!("error: {e}");
-            ExitCode::from(1)
+            ExitCode::from(code)
         }
     }
 }
 
-/// What chooses the episode's actions.
-enum Actor {
-    Scripted(ScriptedController),
-    /// The `joint_positions` action of the reset pose.
-    Hold(Vec<f32>),
-    /// A stream of its own, so the actions do not depend on how many draws the reset made.
-    Random(ChaCha8Rng),
-    Zero,
-    /// A trained policy's mean action.
-    Learned(Sac),
-}
-
-impl Actor {
-    /// The actor for `policy`, after `env` was reset.
-    fn new(policy: &PolicyArg, env: &TaskEnv, args: &Args) -> Result<Actor, String> {
-        let seed = args.seed;
-        Ok(match policy {
-            PolicyArg::Named(Policy::Scripted) => {
-                let goal = match args.script {
-                    Script::Grasp => ScriptGoal::Grasp,
-                    Script::Lift => ScriptGoal::Lift,
-                    Script::Stack => ScriptGoal::Stack,
-                };
-                Actor::Scripted(ScriptedController::new(
-                    ScriptParams {
-                        goal,
-                        ..Default::default()
-                    },
-                    env.control_dt(),
-                ))
-            }
-            PolicyArg::Named(Policy::Hold) => {
-                let mut a = vec![0.0; env.action_dim()];
-                kcac::sim::action::joint_position_action(env.world().joint_targets(), &mut a);
-                Actor::Hold(a)
-            }
-            PolicyArg::Named(Policy::Random) => {
-                Actor::Random(ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_a11_ac7))
-            }
-            PolicyArg::Named(Policy::Zero) => Actor::Zero,
-            PolicyArg::Weights(path) => {
-                let sac = Sac::from_weights(path, &candle_core::Device::Cpu)
-                    .map_err(|e| format!("cannot use the policy {}: {e}", path.display()))?;
-                if (sac.obs_dim(), sac.act_dim()) != (env.observation_dim(), env.action_dim()) {
-                    return Err(format!(
-                        "the policy {} was trained for {} observations and {} actions, this task has {} and {}",
-                        path.display(),
-                        sac.obs_dim(),
-                        sac.act_dim(),
-                        env.observation_dim(),
-                        env.action_dim()
-                    ));
-                }
-                Actor::Learned(sac)
-            }
-        })
-    }
-
-    fn act(&mut self, env: &TaskEnv, obs: &[f32], action: &mut [f32]) -> Result<(), String> {
-        match self {
-            Actor::Scripted(c) => c.act(env.observables(), action),
-            Actor::Hold(a) => action.copy_from_slice(a),
-            Actor::Random(rng) => action
-                .iter_mut()
-                .for_each(|a| *a = rng.random_range(-1.0..=1.0)),
-            Actor::Zero => action.fill(0.0),
-            Actor::Learned(sac) => sac
-                .act(obs, ActMode::Deterministic, action)
-                .map_err(|e| format!("the policy failed: {e}"))?,
-        }
-        Ok(())
-    }
-
-    /// Whether the actions are the benchmark's joint positions whatever the plan's mode.
-    fn commands_joints(&self) -> bool {
-        matches!(self, Actor::Scripted(_) | Actor::Hold(_))
-    }
-
-    /// The scripted controller's phase (None for the other actors).
-    fn phase(&self) -> Option<kcac::sim::scripted::Phase> {
-        match self {
-            Actor::Scripted(c) => Some(c.phase()),
-            _ => None,
-        }
+/// The library's policy for the command line's.
+pub fn policy(arg: &PolicyArg, script: Script) -> rollout::Policy {
+    match arg {
+        PolicyArg::Named(Policy::Scripted) => rollout::Policy::Scripted(match script {
+            Script::Grasp => ScriptGoal::Grasp,
+            Script::Lift => ScriptGoal::Lift,
+            Script::Stack => ScriptGoal::Stack,
+        }),
+        PolicyArg::Named(Policy::Random) => rollout::Policy::Random,
+        PolicyArg::Named(Policy::Zero) => rollout::Policy::Zero,
+        PolicyArg::Named(Policy::Hold) => rollout::Policy::Hold,
+        PolicyArg::Weights(path) => rollout::Policy::Weights(path.clone()),
     }
 }
 
-fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
+fn trace_error(e: TraceError) -> (u8, String) {
+    (if e.is_io() { 2 } else { 1 }, e.to_string())
+}
+
+fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), (u8, String)> {
+    if let Some(out) = &args.render {
+        render::front::check_output(out).map_err(|e| (e.exit_code(), e.to_string()))?;
+    }
     let mut trace = match &args.trace {
-        Some(path) => Some(std::io::BufWriter::new(
-            std::fs::File::create(path)
-                .map_err(|e| format!("cannot create {}: {e}", path.display()))?,
-        )),
+        Some(path) => Some(TraceWriter::create(path).map_err(trace_error)?),
         None => None,
     };
-    let steps = args
+    let planned = args
         .steps
         .unwrap_or(env.episode_steps())
         .min(env.episode_steps());
-    let mut obs = vec![0.0f32; env.observation_dim()];
-    let mut action = vec![0.0f32; env.action_dim()];
-    env.reset(args.seed, &mut obs).map_err(|e| e.to_string())?;
-    let mut actor = Actor::new(&args.policy, env, args)?;
+    let mut recorded: Vec<TraceRecord> = Vec::new();
+    let keep = args.render.is_some();
+    let summary = rollout::rollout(
+        env,
+        &policy(&args.policy, args.script),
+        args.seed,
+        args.steps,
+        |info| {
+            if trace.is_none() && !keep {
+                return Ok(());
+            }
+            let record = TraceRecord::of_step(info, planned);
+            if let Some(w) = trace.as_mut() {
+                w.write(&record).map_err(|e| e.to_string())?;
+            }
+            if keep {
+                recorded.push(record);
+            }
+            Ok(())
+        },
+    )
+    .map_err(|e| {
+        let code = match &e {
+            RolloutError::Consumer(_) => 2,
+            _ => 1,
+        };
+        (code, e.to_string())
+    })?;
+    if let Some(w) = trace {
+        w.finish().map_err(trace_error)?;
+    }
     let names: Vec<String> = env.component_names().to_vec();
-    let mut sums = vec![0.0; names.len()];
-    let mut total = 0.0;
-    let mut taken = 0;
-    for _ in 0..steps {
-        actor
-            .act(env, &obs, &mut action)
-            .map_err(|e| format!("step {}: {e}", taken + 1))?;
-        let step = if actor.commands_joints() {
-            env.step_joint_positions(&action, &mut obs)
-        } else {
-            env.step(&action, &mut obs)
-        }
-        .map_err(|e| format!("step {}: {e}", taken + 1))?;
-        taken += 1;
-        total += step.reward;
-        for (s, c) in sums.iter_mut().zip(env.contributions()) {
-            *s += c;
-        }
-        if let Some(w) = trace.as_mut() {
-            let o = env.observables();
-            let contributions: serde_json::Map<String, serde_json::Value> = names
-                .iter()
-                .zip(env.contributions())
-                .map(|(n, c)| (n.clone(), serde_json::json!(c)))
-                .collect();
-            let line = serde_json::json!({
-                "step": taken,
-                "time": o.time,
-                "action": action,
-                "reward": step.reward,
-                "contributions": contributions,
-                "success": env.success(),
-                "tips": o.tips,
-                "joint_positions": o.joint_positions,
-                "block_1": o.blocks[0].position,
-                "block_2": o.blocks[1].position,
-                "phase": actor.phase().map(|p| format!("{p:?}")).unwrap_or_default(),
-            });
-            writeln!(w, "{line}").map_err(|e| format!("writing the trace: {e}"))?;
-        }
-        if step.truncated || step.terminated {
-            break;
-        }
-    }
-    if let Some(mut w) = trace {
-        w.flush().map_err(|e| format!("writing the trace: {e}"))?;
-    }
     let o = env.observables();
     println!(
-        "task {}  policy {}  seed {}  steps {taken}  ({:.2} s simulated)",
+        "task {}  policy {}  seed {}  steps {}  ({:.2} s simulated)",
         env.task_name(),
         match &args.policy {
             PolicyArg::Named(p) => p
@@ -280,14 +192,15 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
             PolicyArg::Weights(path) => path.display().to_string(),
         },
         args.seed,
+        summary.steps,
         o.time
     );
     println!("reward per component (episode sum):");
     let width = names.iter().map(|n| n.len()).max().unwrap_or(0).max(6);
-    for (n, s) in names.iter().zip(&sums) {
+    for (n, s) in names.iter().zip(&summary.component_sums) {
         println!("  {n:<width$}  {s:>12.6}");
     }
-    println!("  {:<width$}  {total:>12.6}", "return");
+    println!("  {:<width$}  {:>12.6}", "return", summary.episode_return);
     println!("final success {:.4}", env.success());
     println!(
         "final overlap  block_1/goal_1 {:.4}  block_2/goal_2 {:.4}",
@@ -300,8 +213,22 @@ fn episode(env: &mut TaskEnv, args: &Args) -> Result<(), String> {
         p(o.blocks[0].position),
         p(o.blocks[1].position)
     );
-    if let Some(phase) = actor.phase() {
+    if let Some(phase) = summary.final_phase {
         println!("scripted phase at the end: {phase:?}");
+    }
+    if let Some(out) = &args.render {
+        let outputs = Outputs {
+            gif: out.clone(),
+            frames: None,
+        };
+        let r = render::write_records(&recorded, &outputs, &RenderOptions::default())
+            .map_err(|e| (e.exit_code(), e.to_string()))?;
+        eprintln!(
+            "kcacc sim: wrote {} ({} frames, {} bytes)",
+            r.gif.display(),
+            r.frames,
+            r.gif_bytes
+        );
     }
     Ok(())
 }

@@ -28,9 +28,11 @@ mod layout;
 mod logs;
 mod params;
 mod progress;
+pub mod rollout;
 mod seeds;
 mod signal;
 pub mod task_env;
+pub mod trace;
 mod transition;
 
 pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};

@@ -1,0 +1,251 @@
+//! The front doors of `kcacc render` and `kcacc sim --render`: an episode (run here, or read
+//! from a trace) to an animated GIF and, on request, PNG stills, written so that a failure
+//! leaves nothing half-written behind.
+
+use super::encode::{self, EncodeError};
+use super::frames::{self, RenderOptions};
+use super::scene::Snapshot;
+use crate::plan::Plan;
+use crate::run::rollout::{self, Policy, RolloutError};
+use crate::run::task_env::TaskEnv;
+use crate::run::trace::{self, TraceError, TraceRecord};
+use crate::sim::layout::CubePose;
+use std::path::{Path, PathBuf};
+
+/// Why rendering failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("cannot {what} {}: {source}", path.display())]
+    Io {
+        what: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write {}: the directory {} does not exist", path.display(), dir.display())]
+    MissingDirectory { path: PathBuf, dir: PathBuf },
+    #[error("{0}")]
+    Trace(#[from] TraceError),
+    #[error("{0}")]
+    Setup(crate::env::EnvError),
+    #[error("{0}")]
+    Rollout(#[from] RolloutError),
+    #[error("{0}")]
+    Encode(#[from] EncodeError),
+    #[error("{0}")]
+    Options(String),
+}
+
+impl RenderError {
+    /// The exit code the CLI gives: 2 for files that cannot be read or written and bad
+    /// options, 1 for bad content (a trace, a policy, a plan's task).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RenderError::Io { .. } | RenderError::MissingDirectory { .. } => 2,
+            RenderError::Options(_) => 2,
+            RenderError::Trace(t) if t.is_io() => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// Where the output goes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    /// The animated GIF.
+    pub gif: PathBuf,
+    /// A directory for one PNG still per frame (`step_NNNNN.png`), created if missing.
+    pub frames: Option<PathBuf>,
+}
+
+/// What was written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    pub gif: PathBuf,
+    pub gif_bytes: usize,
+    /// Frames in the animation (before identical neighbours are merged).
+    pub frames: usize,
+    pub stills: Vec<PathBuf>,
+    /// Control steps of the episode.
+    pub steps: u32,
+}
+
+/// Refuse an output whose directory does not exist, before any work is done.
+pub fn check_output(path: &Path) -> Result<(), RenderError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(RenderError::MissingDirectory {
+            path: path.to_path_buf(),
+            dir: dir.to_path_buf(),
+        });
+    }
+    if path.is_dir() {
+        return Err(RenderError::Options(format!(
+            "{} is a directory; give the animation's file name (e.g. episode.gif)",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+fn check_outputs(out: &Outputs) -> Result<(), RenderError> {
+    check_output(&out.gif)?;
+    if let Some(dir) = &out.frames {
+        if !dir.is_dir() {
+            check_output(dir)?;
+        }
+    }
+    Ok(())
+}
+
+/// The snapshot a trace record describes.
+pub fn snapshot(r: &TraceRecord) -> Snapshot {
+    Snapshot {
+        step: r.step,
+        time: r.time,
+        joint_positions: r.joint_positions,
+        blocks: [
+            CubePose {
+                position: r.block_1,
+                orientation: r.block_1_orientation,
+            },
+            CubePose {
+                position: r.block_2,
+                orientation: r.block_2_orientation,
+            },
+        ],
+        goals: [
+            CubePose {
+                position: r.goal_1,
+                orientation: r.goal_1_orientation,
+            },
+            CubePose {
+                position: r.goal_2,
+                orientation: r.goal_2_orientation,
+            },
+        ],
+        reward: r.reward,
+        success: r.success,
+    }
+}
+
+fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> RenderError {
+    let path = path.to_path_buf();
+    move |source| RenderError::Io { what, path, source }
+}
+
+/// Write `bytes` to `path` through a temporary file in the same directory.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+    let tmp = trace::temp_path(path);
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io("write", path)(e)
+    })
+}
+
+/// Render an episode's records (from a trace file or recorded in memory: the same records
+/// give the same bytes) and write the outputs.
+pub fn write_records(
+    records: &[TraceRecord],
+    out: &Outputs,
+    opts: &RenderOptions,
+) -> Result<Rendered, RenderError> {
+    check_outputs(out)?;
+    if opts.view_w < 64 || opts.view_h < 48 || opts.view_w > 4096 || opts.view_h > 4096 {
+        return Err(RenderError::Options(format!(
+            "a view of {}×{} pixels: each side must be 64 to 4096 (height at least 48)",
+            opts.view_w, opts.view_h
+        )));
+    }
+    let Some(first) = records.first() else {
+        return Err(RenderError::Options("the episode has no steps".into()));
+    };
+    let snapshots: Vec<Snapshot> = records.iter().map(snapshot).collect();
+    let control_dt = first.control_dt;
+    let bytes = frames::gif(&snapshots, opts, control_dt, &first.task)?;
+    let mut stills = Vec::new();
+    if let Some(dir) = &out.frames {
+        let pngs: Vec<(PathBuf, Vec<u8>)> =
+            frames::frames(&snapshots, opts, control_dt, &first.task)
+                .zip(frames::frame_indices(
+                    &snapshots,
+                    opts.stride
+                        .unwrap_or_else(|| frames::default_stride(control_dt)),
+                ))
+                .map(|((frame, _), i)| {
+                    encode::png(&frame)
+                        .map(|b| (dir.join(format!("step_{:05}.png", snapshots[i].step)), b))
+                })
+                .collect::<Result<_, _>>()?;
+        std::fs::create_dir_all(dir).map_err(io("create directory", dir))?;
+        for (path, png) in &pngs {
+            if let Err(e) = write_atomic(path, png) {
+                for p in &stills {
+                    let _ = std::fs::remove_file(p);
+                }
+                return Err(e);
+            }
+            stills.push(path.clone());
+        }
+    }
+    write_atomic(&out.gif, &bytes)?;
+    let stride = opts
+        .stride
+        .unwrap_or_else(|| frames::default_stride(control_dt));
+    Ok(Rendered {
+        gif: out.gif.clone(),
+        gif_bytes: bytes.len(),
+        frames: frames::frame_indices(&snapshots, stride).len(),
+        stills,
+        steps: records.last().map_or(0, |r| r.step),
+    })
+}
+
+/// `kcacc render TRACE`: a trace written by `kcacc sim --trace`.
+pub fn render_trace(
+    trace_path: &Path,
+    out: &Outputs,
+    opts: &RenderOptions,
+) -> Result<Rendered, RenderError> {
+    check_outputs(out)?;
+    let records = trace::read_trace(trace_path)?;
+    write_records(&records, out, opts)
+}
+
+/// One episode of `task` in `plan` with `policy`, recorded in memory.
+pub fn record_episode(
+    plan: &Plan,
+    task: &str,
+    policy: &Policy,
+    seed: u64,
+    steps: Option<u32>,
+) -> Result<Vec<TraceRecord>, RenderError> {
+    let mut env = TaskEnv::new(plan, task).map_err(RenderError::Setup)?;
+    let planned = steps
+        .unwrap_or(env.episode_steps())
+        .min(env.episode_steps());
+    let mut records = Vec::with_capacity(planned as usize);
+    rollout::rollout(&mut env, policy, seed, steps, |info| {
+        records.push(TraceRecord::of_step(info, planned));
+        Ok(())
+    })?;
+    Ok(records)
+}
+
+/// `kcacc render PLAN --task T --policy P`: run the episode, then render it.
+pub fn render_episode(
+    plan: &Plan,
+    task: &str,
+    policy: &Policy,
+    seed: u64,
+    steps: Option<u32>,
+    out: &Outputs,
+    opts: &RenderOptions,
+) -> Result<Rendered, RenderError> {
+    check_outputs(out)?;
+    let records = record_episode(plan, task, policy, seed, steps)?;
+    write_records(&records, out, opts)
+}
