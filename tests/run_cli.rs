@@ -159,6 +159,27 @@ fn a_tiny_curriculum_runs_resumes_and_reports() {
     let o = kcacc(&["report", whole.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(whole.join("report/summary.md").exists());
+    // One evaluation episode of each stage's final weights, drawn and shown (docs/render.md).
+    let summary = std::fs::read_to_string(whole.join("report/summary.md")).unwrap();
+    assert!(summary.contains("\n## What the policies do\n"), "{summary}");
+    for (k, task) in [(1, "reach"), (2, "lift")] {
+        let gif = format!("episodes/whole_stage_{k}_{task}.gif");
+        assert!(summary.contains(&format!("]({gif})")), "{summary}");
+        assert!(std::fs::read(whole.join("report").join(&gif))
+            .unwrap()
+            .starts_with(b"GIF89a"));
+    }
+    let plain = dir.path().join("plain");
+    let o = kcacc(&[
+        "report",
+        whole.to_str().unwrap(),
+        "--out",
+        plain.to_str().unwrap(),
+        "--no-render",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary = std::fs::read_to_string(plain.join("summary.md")).unwrap();
+    assert!(!summary.contains("What the policies do") && !plain.join("episodes").exists());
 }
 
 #[test]

@@ -73,12 +73,12 @@ pub struct Renderer {
     title: String,
 }
 
-/// The side camera: between the fingers at azimuths 90° and −30°, 32° above the floor.
+/// The side camera: between the fingers at azimuths 90° and −30°, 32° above the floor, 0.7 m from a point 7 cm above the centre.
 fn side_camera() -> Camera {
     let target = V3::new(0.0, 0.0, 0.07);
     let azimuth = 30f64.to_radians();
     let elevation = 32f64.to_radians();
-    let distance = 0.62;
+    let distance = 0.7;
     let dir = about_z(azimuth) * V3::new(elevation.cos(), 0.0, elevation.sin());
     Camera::Perspective {
         eye: target + dir * distance,

@@ -60,8 +60,8 @@ impl Material {
     pub fn rgb(self) -> [u8; 3] {
         match self {
             Material::Floor => [214, 210, 200],
-            Material::Outside => [120, 118, 112],
-            Material::Wall => [168, 172, 184],
+            Material::Outside => [104, 112, 126],
+            Material::Wall => [200, 198, 190],
             Material::UpperLink => [96, 98, 110],
             Material::MiddleLink => [184, 188, 198],
             Material::LowerLink => [128, 134, 150],

@@ -51,7 +51,14 @@ impl Image {
 
     /// Pixels of `material` (any of its shades) in columns `x0..x1`.
     pub fn material(&self, x0: usize, x1: usize, m: Material) -> Vec<(f64, f64)> {
-        self.find(x0, x1, |c| palette::material_of_rgb(c) == Some(m))
+        let p = palette::palette();
+        let shades: std::collections::HashSet<[u8; 3]> = (0..palette::SHADES)
+            .map(|l| p[m.index(l) as usize])
+            .collect();
+        assert!(shades
+            .iter()
+            .all(|c| palette::material_of_rgb(*c) == Some(m)));
+        self.find(x0, x1, |c| shades.contains(&c))
     }
 
     /// Pixels of flat palette colour `index` in columns `x0..x1`.
