@@ -183,21 +183,33 @@ impl Canvas {
         };
         let e = [edge(1, 2), edge(2, 0), edge(0, 1)];
         let z = [p[0][2], p[1][2], p[2][2]];
+        // Depth is affine in the screen: d = ddx x + Σ (w_i's y and constant terms) z_i.
+        let ddx: f64 = (0..3).map(|i| e[i].0 * z[i]).sum();
         for y in y0..y1 as usize {
             let fy = y as f64 + 0.5;
+            // The span of pixel centres x + 0.5 where all three weights are >= 0.
+            let (mut lo, mut hi) = (x0 as f64, x1 as f64 - 1.0);
+            let mut d0 = 0.0;
+            for (i, &(dx, dy, c)) in e.iter().enumerate() {
+                let k = dy * fy + c;
+                d0 += k * z[i];
+                if dx > 0.0 {
+                    lo = lo.max((-k / dx - 0.5).ceil());
+                } else if dx < 0.0 {
+                    hi = hi.min((-k / dx - 0.5).floor());
+                } else if k < 0.0 {
+                    hi = lo - 1.0;
+                }
+            }
+            if hi < lo {
+                continue;
+            }
             let row = y * self.w;
-            for x in x0..x1 as usize {
+            for x in lo as usize..=hi as usize {
                 if self.dither && (x + y) % 2 == 1 {
                     continue;
                 }
-                let fx = x as f64 + 0.5;
-                let w0 = e[0].0 * fx + e[0].1 * fy + e[0].2;
-                let w1 = e[1].0 * fx + e[1].1 * fy + e[1].2;
-                let w2 = e[2].0 * fx + e[2].1 * fy + e[2].2;
-                if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
-                    continue;
-                }
-                let d = (w0 * z[0] + w1 * z[1] + w2 * z[2]) as f32;
+                let d = (d0 + ddx * (x as f64 + 0.5)) as f32;
                 let k = row + x;
                 if d > self.depth[k] {
                     self.depth[k] = d;

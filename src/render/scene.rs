@@ -32,6 +32,14 @@ const OUTSIDE_RADIUS: f64 = 0.30;
 /// Sides of a capsule's or a sphere's tessellation.
 const ROUND_SIDES: usize = 10;
 
+/// (cos, sin) of the tessellation's angles, k = 0..=ROUND_SIDES.
+static RING: std::sync::LazyLock<[(f64, f64); ROUND_SIDES + 1]> = std::sync::LazyLock::new(|| {
+    std::array::from_fn(|k| {
+        let t = std::f64::consts::TAU * k as f64 / ROUND_SIDES as f64;
+        (t.cos(), t.sin())
+    })
+});
+
 fn v3(a: [f64; 3]) -> V3 {
     V3::new(a[0], a[1], a[2])
 }
@@ -89,10 +97,7 @@ fn capsule(canvas: &mut Canvas, view: &View, a: &V3, b: &V3, r: f64, material: M
     }
     let axis = d / len;
     let (u, w) = perpendiculars(&axis);
-    let ring = |k: usize| {
-        let t = std::f64::consts::TAU * k as f64 / ROUND_SIDES as f64;
-        u * t.cos() + w * t.sin()
-    };
+    let ring = |k: usize| u * RING[k].0 + w * RING[k].1;
     for k in 0..ROUND_SIDES {
         let (e0, e1) = (ring(k), ring(k + 1));
         let n = (e0 + e1).normalize();
@@ -117,10 +122,17 @@ fn hemisphere(
     material: Material,
 ) {
     const BANDS: usize = 2;
+    // (cos, sin) of the bands' latitudes: 0, 45°, 90°.
+    const LAT: [(f64, f64); BANDS + 1] = [
+        (1.0, 0.0),
+        (
+            std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+        ),
+        (0.0, 1.0),
+    ];
     let point = |band: usize, k: usize| {
-        let lat = std::f64::consts::FRAC_PI_2 * band as f64 / BANDS as f64;
-        let t = std::f64::consts::TAU * k as f64 / ROUND_SIDES as f64;
-        let dir = (u * t.cos() + w * t.sin()) * lat.cos() + pole * lat.sin();
+        let dir = (u * RING[k].0 + w * RING[k].1) * LAT[band].0 + pole * LAT[band].1;
         centre + dir * r
     };
     for band in 0..BANDS {
