@@ -74,7 +74,29 @@ fn file_stem(s: &str) -> String {
         .collect()
 }
 
-/// Render one episode per stage of the run in `dir` into `out/episodes/`.
+/// Whether any seed of the run in `dir` has finished a stage
+/// (`seed_*/checkpoints/stage_*/weights.safetensors`).
+pub fn has_stage_weights(dir: &Path) -> bool {
+    let entries = |d: &Path| {
+        std::fs::read_dir(d)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.path())
+            .collect::<Vec<_>>()
+    };
+    entries(dir)
+        .iter()
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("seed_"))
+        })
+        .flat_map(|seed| entries(&seed.join("checkpoints")))
+        .any(|stage| stage.join(STAGE_WEIGHTS).is_file())
+}
+
+/// Render one episode per stage of the run in `dir` into `out/episodes/` (none when no
+/// stage has finished).
 pub fn stage_episodes(
     dir: &Path,
     out: &Path,
@@ -82,6 +104,11 @@ pub fn stage_episodes(
     opts: &RenderOptions,
 ) -> Result<Vec<StageEpisode>, ReportRenderError> {
     let run = RunDir::new(dir);
+    if !has_stage_weights(dir) {
+        // Nothing to draw (a run from before its first stage ended, or written by hand):
+        // the section says so; the plan need not even be runnable.
+        return Ok(Vec::new());
+    }
     let plan = crate::plan::load_plan(&run.plan_path()).map_err(|e| ReportRenderError::Plan {
         dir: dir.to_path_buf(),
         what: e.to_string(),
@@ -155,6 +182,12 @@ pub fn section(runs: &[(PathBuf, String, Vec<StageEpisode>)]) -> String {
     );
     for (dir, label, stages) in runs {
         let _ = writeln!(md, "\n### {label} (`{}`)\n", dir.display());
+        if stages.is_empty() {
+            let _ = writeln!(
+                md,
+                "No stage has finished yet (no `{STAGE_WEIGHTS}` under `seed_*/checkpoints/`).\n"
+            );
+        }
         for s in stages {
             match (&s.gif, s.seed) {
                 (Some(gif), Some(seed)) => {
@@ -230,9 +263,12 @@ pub fn report_with_episodes(
                 r.files.push(opts.out.join(gif));
             }
         }
-        let curriculum = crate::plan::load_plan(&RunDir::new(dir).plan_path())
-            .map(|p| p.curriculum)
-            .unwrap_or_default();
+        // The curriculum's name as the plan gives it (read loosely: only a heading).
+        let curriculum = std::fs::read(RunDir::new(dir).plan_path())
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .and_then(|v| v.get("curriculum")?.as_str().map(String::from))
+            .unwrap_or_else(|| name.clone());
         runs.push((dir.clone(), curriculum, stages));
     }
     r.markdown = insert_section(&r.markdown, &section(&runs));
