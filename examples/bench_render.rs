@@ -1,7 +1,7 @@
 //! Speed of `kcacc render` against the simulation it draws: one scripted stacking episode
 //! (the paper's stack task, skip_frame 3, 1666 control steps) is simulated and recorded
 //! (`render::front::record_episode`, the path `kcacc render PLAN` takes), then drawn at the
-//! default frame stride (5: 334 frames of 2 × 320 × 240) and encoded as a GIF.
+//! default frame stride (5: 335 frames of 2 × 320 × 240) and encoded as a GIF.
 //!
 //! ```text
 //! cargo run --release --example bench_render [-- --repeats 5 --stride K --out episode.gif]

@@ -224,7 +224,7 @@ pub fn insert_section(markdown: &str, section: &str) -> String {
         .and_then(|i| markdown[i + 1..].find("\n## ").map(|j| i + 1 + j));
     match after_plots {
         Some(at) => format!(
-            "{}{}{}",
+            "{}{}\n{}",
             &markdown[..at],
             section.trim_end(),
             &markdown[at..]
@@ -297,6 +297,7 @@ mod tests {
         let section = out.find(SECTION).unwrap();
         let run = out.find("## tiny").unwrap();
         assert!(plots < section && section < run, "{out}");
+        assert!(out.contains("\nx\n\n## tiny"), "{out}");
         assert_eq!(insert_section("# r\n", "\n## s\n"), "# r\n\n## s\n");
     }
 }
