@@ -81,7 +81,9 @@ pub struct RolloutSummary {
     pub final_phase: Option<Phase>,
 }
 
-/// The live actor of a policy, after the environment was reset.
+/// The live actor of a policy, after the environment was reset (one per episode, so the
+/// variants' sizes do not matter).
+#[allow(clippy::large_enum_variant)]
 enum Actor {
     Scripted(ScriptedController),
     /// The `joint_positions` action of the reset pose.
@@ -126,7 +128,7 @@ impl Actor {
                 crate::sim::action::joint_position_action(env.world().joint_targets(), &mut a);
                 Actor::Hold(a)
             }
-            Policy::Random => Actor::Random(ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_a11_ac7)),
+            Policy::Random => Actor::Random(ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0fa1_1ac7)),
             Policy::Zero => Actor::Zero,
             Policy::Weights(path) => Actor::Learned(load_policy(path, env)?),
         })
