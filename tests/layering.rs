@@ -32,6 +32,11 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("report", &["num", "vocab", "text", "plan", "run"]),
     // On top.
+    // Drawing episodes (pure: poses → frames → GIF/PNG), and the report's episodes section.
+    (
+        "render",
+        &["num", "vocab", "env", "sim", "plan", "run", "report"],
+    ),
     (
         "sweep",
         &[

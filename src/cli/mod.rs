@@ -5,6 +5,7 @@
 pub mod check;
 pub mod diagnostics;
 pub mod plan;
+pub mod render;
 pub mod report;
 pub mod run;
 pub mod sim;
@@ -19,6 +20,17 @@ pub enum Exit {
     Findings = 1,
     Usage = 2,
     Interrupted = 130,
+}
+
+impl Exit {
+    /// `Usage` for a usage or I/O problem, else `Findings`.
+    pub fn usage_or_findings(usage_or_io: bool) -> Exit {
+        if usage_or_io {
+            Exit::Usage
+        } else {
+            Exit::Findings
+        }
+    }
 }
 
 /// A command that did not succeed: its exit code and what is left to say (`None` when the

@@ -3,7 +3,7 @@
 //! `summary.md`, printed) from run directories. A sweep directory (`kcacc sweep --local` or
 //! `--slurm`) stands for its grid points.
 
-use super::{Failure, Outcome};
+use super::{Exit, Failure, Outcome};
 use kcac::report::{self, Band, ReportOptions};
 use kcac::sweep::layout::SweepDir;
 use std::path::PathBuf;
@@ -56,6 +56,10 @@ pub struct Args {
     /// several directories); their stages must match and no seed may repeat.
     #[arg(long)]
     pub merge_seeds: bool,
+    /// Leave out the animation of one evaluation episode per stage (`## What the policies
+    /// do`): for large sweeps.
+    #[arg(long)]
+    pub no_render: bool,
 }
 
 fn budget(s: &str) -> Result<u64, String> {
@@ -131,7 +135,8 @@ pub fn run(args: Args) -> Outcome {
         merge_seeds: args.merge_seeds,
         budgets: args.budgets.clone(),
     };
-    let r = report::report(&runs, &opts).map_err(Failure::usage)?;
+    let r = kcac::render::report::report_with_episodes(&runs, &opts, !args.no_render)
+        .map_err(|e| Failure::new(Exit::usage_or_findings(e.is_usage_or_io()), &e))?;
     {
         {
             println!("{}", r.markdown);
