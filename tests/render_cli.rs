@@ -338,3 +338,56 @@ fn bad_input_is_one_clear_line_and_leaves_nothing_behind() {
         ]
     );
 }
+
+#[test]
+fn a_report_draws_each_finished_stage_and_notes_one_it_cannot_draw() {
+    use kcac::render::report::{section, stage_episodes};
+    use kcac::rl::{Sac, SacConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = dir.path().join("report");
+    std::fs::create_dir_all(&run).unwrap();
+    let tiny = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/run_fixtures/tiny.kcac");
+    let plan = kcac::plan::compile_file(Path::new(tiny), None).unwrap();
+    std::fs::write(run.join("plan.json"), kcac::plan::plan_to_json(&plan)).unwrap();
+    let opts = RenderOptions::default();
+    // No stage finished: nothing to draw, and the section says so.
+    let none = stage_episodes(&run, &out, "run", &opts).unwrap();
+    assert!(none.is_empty());
+    assert!(section(&[(run.clone(), "tiny".into(), none)]).contains("No stage has finished"));
+    // Stage 1 with a policy of the task's sizes, stage 2 with one for another network.
+    let config = SacConfig {
+        hidden: vec![16],
+        ..Default::default()
+    };
+    let cpu = candle_core::Device::Cpu;
+    for (stage, (obs, act)) in [("stage_1_reach", (84, 9)), ("stage_2_lift", (3, 1))] {
+        let d = run.join("seed_0/checkpoints").join(stage);
+        std::fs::create_dir_all(&d).unwrap();
+        Sac::new(obs, act, &config, 7, &cpu)
+            .unwrap()
+            .save_weights(d.join("weights.safetensors"))
+            .unwrap();
+    }
+    let list = stage_episodes(&run, &out, "run", &opts).unwrap();
+    assert_eq!(list.len(), 2);
+    let gif = list[0].gif.as_ref().expect("stage 1 drawn");
+    assert!(std::fs::read(out.join(gif)).unwrap().starts_with(b"GIF89a"));
+    assert_eq!(list[0].seed, Some(0));
+    assert!(list[0].episode_return.is_finite());
+    assert!(list[1].gif.is_none());
+    let err = list[1].error.as_deref().expect("stage 2 not drawn");
+    assert!(
+        err.contains("trained for 3 observations and 1 actions"),
+        "{err}"
+    );
+    let md = section(&[(run.clone(), "tiny".into(), list)]);
+    assert!(
+        md.contains("![stage 1 reach](episodes/run_stage_1_reach.gif)"),
+        "{md}"
+    );
+    assert!(
+        md.contains("Stage 2 `lift` (seed 0's weights): not drawn: "),
+        "{md}"
+    );
+}

@@ -60,6 +60,9 @@ pub struct StageEpisode {
     pub final_success: f64,
     /// Relative to the report's directory.
     pub gif: Option<String>,
+    /// Why the episode could not be run (a policy that does not fit the task, a task that
+    /// cannot be set up, a diverged episode): the section says so and the report goes on.
+    pub error: Option<String>,
 }
 
 fn file_stem(s: &str) -> String {
@@ -138,12 +141,28 @@ pub fn stage_episodes(
                 episode_return: 0.0,
                 final_success: 0.0,
                 gif: None,
+                error: None,
             });
             continue;
         };
         let reset_seed = eval_seed(seed, 0);
-        let records = record_episode(&plan, &stage.task, &Policy::Weights(file), reset_seed, None)
-            .map_err(fail)?;
+        let records =
+            match record_episode(&plan, &stage.task, &Policy::Weights(file), reset_seed, None) {
+                Ok(r) => r,
+                Err(e) => {
+                    list.push(StageEpisode {
+                        stage: number,
+                        task: stage.task.clone(),
+                        seed: Some(seed),
+                        reset_seed,
+                        episode_return: 0.0,
+                        final_success: 0.0,
+                        gif: None,
+                        error: Some(e.to_string()),
+                    });
+                    continue;
+                }
+            };
         std::fs::create_dir_all(&episodes_dir).map_err(|source| {
             fail(RenderError::Io {
                 what: "create directory",
@@ -165,6 +184,7 @@ pub fn stage_episodes(
             episode_return: records.iter().map(|r| r.reward).sum(),
             final_success: records.last().map_or(0.0, |r| r.success),
             gif: Some(format!("{EPISODES_DIR}/{name}")),
+            error: None,
         });
     }
     Ok(list)
@@ -189,6 +209,14 @@ pub fn section(runs: &[(PathBuf, String, Vec<StageEpisode>)]) -> String {
             );
         }
         for s in stages {
+            if let (Some(e), Some(seed)) = (&s.error, s.seed) {
+                let _ = writeln!(
+                    md,
+                    "Stage {} `{}` (seed {seed}'s weights): not drawn: {e}.\n",
+                    s.stage, s.task
+                );
+                continue;
+            }
             match (&s.gif, s.seed) {
                 (Some(gif), Some(seed)) => {
                     let _ = writeln!(
