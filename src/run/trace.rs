@@ -302,3 +302,62 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRecord>, TraceError> {
     }
     Ok(records)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(step: u32, of: u32) -> TraceRecord {
+        TraceRecord {
+            trace_version: TRACE_VERSION,
+            step,
+            time: 0.012 * f64::from(step),
+            action: vec![0.1; 9],
+            reward: 0.25,
+            contributions: serde_json::Map::new(),
+            success: 0.5,
+            tips: [[0.0; 3]; 3],
+            joint_positions: [0.3; 9],
+            block_1: [0.0, 0.0, 0.0325],
+            block_2: [0.01, 0.08, 0.0325],
+            phase: String::new(),
+            block_1_orientation: [0.0, 0.0, 0.0, 1.0],
+            block_2_orientation: [0.0, 0.0, 0.0, 1.0],
+            goal_1: [-0.06, -0.06, 0.0325],
+            goal_2: [-0.06, -0.06, 0.0975],
+            goal_1_orientation: [0.0, 0.0, 0.0, 1.0],
+            goal_2_orientation: [0.0, 0.0, 0.0, 1.0],
+            episode_steps: of,
+            control_dt: 0.012,
+            task: "stack".into(),
+        }
+    }
+
+    #[test]
+    fn a_finished_trace_reads_back_and_an_unfinished_one_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.jsonl");
+        let mut w = TraceWriter::create(&path).unwrap();
+        for s in 1..=2 {
+            w.write(&record(s, 2)).unwrap();
+        }
+        assert!(!path.exists(), "written under a temporary name");
+        w.finish().unwrap();
+        assert_eq!(read_trace(&path).unwrap(), vec![record(1, 2), record(2, 2)]);
+        let other = dir.path().join("u.jsonl");
+        let mut w = TraceWriter::create(&other).unwrap();
+        w.write(&record(1, 2)).unwrap();
+        drop(w);
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().collect();
+        assert_eq!(names.len(), 1, "only t.jsonl: {names:?}");
+        // A non-finite pose is refused with its line.
+        let mut bad = record(1, 1);
+        bad.block_2[0] = f64::NAN;
+        let line = serde_json::to_string(&bad)
+            .unwrap()
+            .replace("null", "1e999");
+        std::fs::write(&other, line + "\n").unwrap();
+        let err = read_trace(&other).unwrap_err().to_string();
+        assert!(err.contains("u.jsonl:1:"), "{err}");
+    }
+}
