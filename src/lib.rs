@@ -5,10 +5,12 @@
 //! (similarity, M, G) → `plan` (the serde IR, the only thing the runner reads) →
 //! `run` (simulator + SAC + stage executor) → `report`.
 //! `reward` is the expression IR shared by the plan and the runner; `env` is the narrow
-//! environment interface that the simulator and the reference environments implement.
+//! environment interface that the simulator and the reference environments implement;
+//! `atomic` is the one crash-safe whole-file write every module uses.
 //! Nothing here prints or renders diagnostics; the CLI (`src/main.rs`, `src/cli/`) does.
 
 pub mod analysis;
+pub mod atomic;
 pub mod check;
 pub mod env;
 pub mod num;

@@ -3,7 +3,8 @@
 //!
 //! A checkpoint directory holds `learner.safetensors` (parameters with Adam moments, target
 //! critics, log α, replay-buffer rows) and `learner.json` (configuration, counters, Adam
-//! step counts, the RNG position). Both are written to temporary names and renamed.
+//! step counts, the RNG position). Each is written through its own temporary file and
+//! renamed into place ([`crate::atomic`]).
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -91,23 +92,22 @@ fn corrupt(path: &Path, what: impl Into<String>) -> RlError {
     }
 }
 
-/// Write via a temporary sibling and rename, so a crash never leaves half a file.
+/// Write a whole file so that a crash never leaves half of it ([`crate::atomic`]).
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| io_err(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    crate::atomic::write(path, bytes).map_err(|e| io_err(path, e))
 }
 
-/// Stream the tensors to a temporary sibling and rename it into place.
+/// Stream the tensors to a temporary sibling of `path` and rename it into place.
 fn save_tensors(
     path: &Path,
     tensors: Vec<(String, F32View<'_>)>,
     meta: HashMap<String, String>,
 ) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    safetensors::tensor::serialize_to_file(tensors, Some(meta), &tmp)
-        .map_err(|e| io_err(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    crate::atomic::write_with(path, |_, tmp| {
+        safetensors::tensor::serialize_to_file(tensors, Some(meta), tmp)
+            .map_err(std::io::Error::other)
+    })
+    .map_err(|e| io_err(path, e))
 }
 
 /// A safetensors file read into memory.

@@ -1,5 +1,4 @@
-//! Crash-safe file writing: whole files are written to a temporary name and renamed into
-//! place; logs are appended one complete record per write and can be cut back to a known
+//! Crash-safe file writing: whole files go through [`crate::atomic`]; logs are appended one complete record per write and can be cut back to a known
 //! length when a run resumes.
 
 use super::error::RunError;
@@ -7,25 +6,10 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-fn tmp_name(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(format!(".tmp-{}", std::process::id()));
-    path.with_file_name(name)
-}
-
-/// Write `bytes` to `path` atomically: readers see the old file or the new one, never a mix.
+/// Write `bytes` to `path` atomically ([`crate::atomic::write`]): readers see the old file
+/// or the new one, never a mix.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
-    let tmp = tmp_name(path);
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        RunError::io("write", path, e)
-    })
+    crate::atomic::write(path, bytes).map_err(|e| RunError::io("write", path, e))
 }
 
 pub fn create_dir_all(path: &Path) -> Result<(), RunError> {
