@@ -20,7 +20,7 @@
 
 use candle_core::Device;
 use kcac::env::Env;
-use kcac::plan::{plan_from_path, Plan, Transition};
+use kcac::plan::{plan_from_path, Plan, RunnablePlan, Transition};
 use kcac::reward::{Frames, Observables, RewardProgram};
 use kcac::rl::SacConfig;
 use kcac::run::backends::{task_env, SacAgent};
@@ -202,21 +202,17 @@ fn main() {
         move |o: usize, a: usize, _: &SacConfig, seed: u64| -> Result<Box<dyn Agent>, AgentError> {
             Ok(Box::new(SacAgent::new(o, a, &cfg, seed, &Device::Cpu)?))
         };
+    let runnable = RunnablePlan::new(plan.clone()).expect("a runnable plan");
     let t = Instant::now();
-    run::run(&plan, &agents, &task_env, &opts).expect("executor run");
+    run::run(&runnable, &agents, &task_env, &opts).expect("executor run");
     let exec_wall = t.elapsed().as_secs_f64();
     // The executor's own per-episode timings, from its log.
-    let log = std::fs::read_to_string(dir.join("seed_0/episodes.csv")).unwrap();
-    let mut rdr = csv::Reader::from_reader(log.as_bytes());
-    let h = rdr.headers().unwrap().clone();
-    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
-    let (ie, ia, il) = (col("env_s"), col("act_s"), col("learn_s"));
+    let log = run::read_episodes(&run::RunDir::new(&dir).episodes(0)).expect("episodes.csv");
     let (mut e2, mut a2, mut l2) = (0.0, 0.0, 0.0);
-    for r in rdr.records() {
-        let r = r.unwrap();
-        e2 += r[ie].parse::<f64>().unwrap();
-        a2 += r[ia].parse::<f64>().unwrap();
-        l2 += r[il].parse::<f64>().unwrap();
+    for r in &log.rows {
+        e2 += r.env_s;
+        a2 += r.act_s;
+        l2 += r.learn_s;
     }
     let _ = std::fs::remove_dir_all(&dir);
     let exec_s = exec_wall / total_steps as f64;

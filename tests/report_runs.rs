@@ -28,18 +28,18 @@ fn make_runs(root: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
     let mut two = three_stage_plan(6);
     two.curriculum = "reach_place".into();
     two.stages.remove(1);
-    two.stages[0].transition = Transition::Episodes { episodes: 4 };
-    two.stages[1].transition = Transition::Episodes { episodes: 30 };
+    set_transition(&mut two, 0, Transition::Episodes { episodes: 4 });
+    set_transition(&mut two, 1, Transition::Episodes { episodes: 30 });
     two.seeds = vec![0, 1, 2];
     let mut direct = two.clone();
     direct.curriculum = "place_direct".into();
     direct.stages.remove(0);
-    direct.stages[0].transition = metric(Cmp::Ge, "0.9", 5, 30);
+    set_transition(&mut direct, 0, metric(Cmp::Ge, "0.9", 5, 30));
     let (a, b) = (root.join("two"), root.join("direct"));
     for (plan, dir) in [(&two, &a), (&direct, &b)] {
         let mut o = RunOptions::new(dir);
         o.jobs = 2;
-        run::run(plan, &agents, &envs, &o).unwrap();
+        run::run(&runnable(plan), &agents, &envs, &o).unwrap();
     }
     (a, b)
 }
@@ -206,28 +206,51 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
     for (seed, successes) in target.iter().enumerate() {
         let seed_dir = dir.join(format!("seed_{seed}"));
         fs::create_dir_all(&seed_dir).unwrap();
-        let mut csv = String::from(
-            "seed,stage,task,stage_episode,episode,env_steps,steps,return,success,ended,wall_s,elapsed_s\n",
-        );
+        let mut csv = run::episodes_header(&plan.basis).unwrap();
         let rows = (0..pre)
             .map(|_| (1, "reach", 0.0))
             .chain(successes.iter().map(|&v| (stages, "place", v)));
         let mut stage_episode = [0u32; 3];
+        let mut episodes = 0;
         for (i, (stage, task, success)) in rows.enumerate() {
             stage_episode[stage] += 1;
-            let e = i + 1;
-            csv.push_str(&format!(
-                "{seed},{stage},{task},{},{e},{},6,{success},{success},time_limit,0.5,{e}.0\n",
-                stage_episode[stage],
-                6 * e
-            ));
+            episodes = i as u64 + 1;
+            let row = run::EpisodeRow {
+                seed: seed as u64,
+                stage,
+                task: task.into(),
+                stage_episode: stage_episode[stage],
+                episode: episodes,
+                env_steps: 6 * episodes,
+                steps: 6,
+                episode_return: success,
+                success,
+                ended: run::Ended::TimeLimit,
+                components: vec![0.0; plan.basis.len()],
+                updates: 0,
+                critic_loss: f64::NAN,
+                actor_loss: f64::NAN,
+                alpha: f64::NAN,
+                env_s: 0.0,
+                act_s: 0.0,
+                learn_s: 0.0,
+                wall_s: 0.5,
+                elapsed_s: episodes as f64,
+            };
+            csv.extend(row.record().unwrap());
         }
         fs::write(seed_dir.join("episodes.csv"), csv).unwrap();
-        fs::write(
-            seed_dir.join("events.jsonl"),
-            format!("{{\"event\":\"finished\",\"seed\":{seed},\"wall_s\":1.5}}\n"),
-        )
-        .unwrap();
+        let finished = run::Record {
+            seed: seed as u64,
+            time: 0.0,
+            elapsed_s: 1.5,
+            event: run::Event::Finished {
+                episodes,
+                env_steps: 6 * episodes,
+                wall_s: 1.5,
+            },
+        };
+        fs::write(seed_dir.join("events.jsonl"), finished.to_line().unwrap()).unwrap();
     }
 }
 
@@ -236,9 +259,7 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
 /// one after every 5th target episode, the round's episodes solved as `solved` says.
 fn write_evals(dir: &Path, pre: u32, solved: &[Vec<usize>]) {
     for (seed, rounds) in solved.iter().enumerate() {
-        let mut csv = String::from(
-            "seed,stage,task,stage_episode,episode,env_steps,eval,eval_episode,steps,return,success,wall_s\n",
-        );
+        let mut csv = run::evals_header().unwrap();
         let pre_round = (pre > 0).then_some((1, "reach", pre, pre, 2));
         let target = rounds
             .iter()
@@ -249,11 +270,21 @@ fn write_evals(dir: &Path, pre: u32, solved: &[Vec<usize>]) {
         {
             for j in 0..2 {
                 let success = if j < s { 1.0 } else { 0.0 };
-                csv.push_str(&format!(
-                    "{seed},{stage},{task},{stage_episode},{episode},{},{},{j},6,{success},{success},0.1\n",
-                    6 * episode,
-                    round + 1
-                ));
+                let row = run::EvalRow {
+                    seed: seed as u64,
+                    stage,
+                    task: task.into(),
+                    stage_episode,
+                    episode: u64::from(episode),
+                    env_steps: 6 * u64::from(episode),
+                    eval: round as u32 + 1,
+                    eval_episode: j as u32,
+                    steps: 6,
+                    episode_return: success,
+                    success,
+                    wall_s: 0.1,
+                };
+                csv.extend(row.record().unwrap());
             }
         }
         fs::write(dir.join(format!("seed_{seed}/evals.csv")), csv).unwrap();

@@ -5,7 +5,7 @@
 mod run_support;
 
 use kcac::env::EnvError;
-use kcac::plan::{Plan, Task};
+use kcac::plan::{Plan, RunnablePlan, Task};
 use kcac::rl::SacConfig;
 use kcac::run::{
     self, Agent, AgentError, CheckpointEvery, RunError, RunOptions, SeedOutcome, StopAt,
@@ -57,7 +57,7 @@ fn stages_transition_at_the_planned_episodes_and_carry_weights_and_params() {
         move |_: usize, _: usize, c: &SacConfig, seed: u64| -> Result<Box<dyn Agent>, AgentError> {
             Ok(Box::new(FakeAgent::new(seed, c, Some(c2.clone()))))
         };
-    let summary = run::run(&plan, &agents, &fake_envs, &opts(&out)).unwrap();
+    let summary = run::run(&runnable(&plan), &agents, &fake_envs, &opts(&out)).unwrap();
     assert!(finished(&summary), "{summary:?}");
 
     let rows = read_csv(&out.join("seed_0/episodes.csv"));
@@ -159,7 +159,13 @@ fn weights_do_not_cross_when_the_plan_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let mut plan = three_stage_plan(4);
     plan.stages[1].transfer.weights = false;
-    run::run(&plan, &fake_agents, &fake_envs, &opts(dir.path())).unwrap();
+    run::run(
+        &runnable(&plan),
+        &fake_agents,
+        &fake_envs,
+        &opts(dir.path()),
+    )
+    .unwrap();
     let events = read_events(&dir.path().join("seed_0/events.jsonl"));
     let ends = events_of(&events, "stage_end");
     let starts = events_of(&events, "stage_start");
@@ -190,7 +196,7 @@ fn interrupted_and_resumed_runs_equal_an_uninterrupted_one() {
     let mut plan = three_stage_plan(6);
     plan.seeds = vec![3, 4];
     let whole = dir.path().join("whole");
-    let summary = run::run(&plan, &fake_agents, &fake_envs, &opts(&whole)).unwrap();
+    let summary = run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&whole)).unwrap();
     assert!(finished(&summary));
 
     // Interrupt mid-episode (step 8 is inside episode 2), then inside stage 2, then during
@@ -206,7 +212,7 @@ fn interrupted_and_resumed_runs_equal_an_uninterrupted_one() {
     let mut o = opts(&parts);
     o.jobs = 2;
     o.stop_at = stops.next();
-    let first = run::run(&plan, &fake_agents, &fake_envs, &o).unwrap();
+    let first = run::run(&runnable(&plan), &fake_agents, &fake_envs, &o).unwrap();
     assert!(first.interrupted(), "{first:?}");
     let mut sessions = 1;
     loop {
@@ -214,7 +220,7 @@ fn interrupted_and_resumed_runs_equal_an_uninterrupted_one() {
         o.jobs = 2;
         o.resume = true;
         o.stop_at = stops.next();
-        let s = run::run(&plan, &fake_agents, &fake_envs, &o).unwrap();
+        let s = run::run(&runnable(&plan), &fake_agents, &fake_envs, &o).unwrap();
         assert!(s.resumed);
         sessions += 1;
         assert!(s.failures().next().is_none(), "{s:?}");
@@ -251,7 +257,7 @@ fn interrupted_and_resumed_runs_equal_an_uninterrupted_one() {
     // A finished run resumed again has nothing to do.
     let mut o = opts(&parts);
     o.resume = true;
-    let s = run::run(&plan, &fake_agents, &fake_envs, &o).unwrap();
+    let s = run::run(&runnable(&plan), &fake_agents, &fake_envs, &o).unwrap();
     assert!(s
         .seeds
         .iter()
@@ -263,7 +269,7 @@ fn resume_after_a_crash_discards_what_came_after_the_last_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let plan = three_stage_plan(5);
     let whole = dir.path().join("whole");
-    run::run(&plan, &fake_agents, &fake_envs, &opts(&whole)).unwrap();
+    run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&whole)).unwrap();
 
     let crashed = dir.path().join("crashed");
     let mut o = opts(&crashed);
@@ -272,7 +278,7 @@ fn resume_after_a_crash_discards_what_came_after_the_last_checkpoint() {
         env_steps: 12,
         in_evaluation: false,
     });
-    run::run(&plan, &fake_agents, &fake_envs, &o).unwrap();
+    run::run(&runnable(&plan), &fake_agents, &fake_envs, &o).unwrap();
     // Simulate kill -9 after more progress than the checkpoint knows: extra complete rows
     // and a torn last line, in every log.
     let seed_dir = crashed.join("seed_0");
@@ -285,7 +291,7 @@ fn resume_after_a_crash_discards_what_came_after_the_last_checkpoint() {
     fs::write(seed_dir.join("events.jsonl"), ev).unwrap();
     let mut o = opts(&crashed);
     o.resume = true;
-    let s = run::run(&plan, &fake_agents, &fake_envs, &o).unwrap();
+    let s = run::run(&runnable(&plan), &fake_agents, &fake_envs, &o).unwrap();
     assert!(finished(&s));
     assert_eq!(
         episodes_and_evals(&crashed, 0),
@@ -308,7 +314,7 @@ fn a_plan_the_simulator_cannot_set_up_writes_nothing() {
             fake_envs(p, t)
         }
     };
-    let err = run::run(&plan, &fake_agents, &envs, &opts(&out)).unwrap_err();
+    let err = run::run(&runnable(&plan), &fake_agents, &envs, &opts(&out)).unwrap_err();
     assert!(matches!(err, RunError::EnvSetup { stage: 3, .. }), "{err}");
     assert!(err.to_string().contains("outside the arena"), "{err}");
     assert!(err.to_string().contains("`place`"), "{err}");
@@ -316,7 +322,7 @@ fn a_plan_the_simulator_cannot_set_up_writes_nothing() {
 
     let mut bad = three_stage_plan(5);
     bad.stages[1].task = "juggle".into();
-    let err = run::run(&bad, &fake_agents, &fake_envs, &opts(&out)).unwrap_err();
+    let err = RunnablePlan::new(bad).unwrap_err();
     assert!(err.to_string().contains("`juggle`"), "{err}");
     assert!(!out.exists());
 }
@@ -326,21 +332,21 @@ fn an_output_dir_with_another_run_is_refused_unless_forced() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let plan = three_stage_plan(4);
-    run::run(&plan, &fake_agents, &fake_envs, &opts(&out)).unwrap();
+    run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&out)).unwrap();
     let before = fs::read(out.join("seed_0/episodes.csv")).unwrap();
 
     let mut other = three_stage_plan(4);
     other.stages[0].params = params("p1", "0.5");
-    let err = run::run(&other, &fake_agents, &fake_envs, &opts(&out)).unwrap_err();
+    let err = run::run(&runnable(&other), &fake_agents, &fake_envs, &opts(&out)).unwrap_err();
     assert!(matches!(err, RunError::DifferentRun { .. }), "{err}");
     assert!(err.to_string().contains("stages"), "{err}");
     // Same plan without --resume: refused too, and says what to do.
-    let err = run::run(&plan, &fake_agents, &fake_envs, &opts(&out)).unwrap_err();
+    let err = run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&out)).unwrap_err();
     assert!(err.to_string().contains("--resume"), "{err}");
     // --resume of a different plan is refused as well.
     let mut o = opts(&out);
     o.resume = true;
-    assert!(run::run(&other, &fake_agents, &fake_envs, &o).is_err());
+    assert!(run::run(&runnable(&other), &fake_agents, &fake_envs, &o).is_err());
     assert_eq!(
         fs::read(out.join("seed_0/episodes.csv")).unwrap(),
         before,
@@ -351,17 +357,17 @@ fn an_output_dir_with_another_run_is_refused_unless_forced() {
     let junk = dir.path().join("junk");
     fs::create_dir_all(&junk).unwrap();
     fs::write(junk.join("notes.txt"), "mine").unwrap();
-    let err = run::run(&plan, &fake_agents, &fake_envs, &opts(&junk)).unwrap_err();
+    let err = run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&junk)).unwrap_err();
     assert!(matches!(err, RunError::NotARunDir { .. }), "{err}");
 
     let mut o = opts(&out);
     o.force = true;
-    let s = run::run(&other, &fake_agents, &fake_envs, &o).unwrap();
+    let s = run::run(&runnable(&other), &fake_agents, &fake_envs, &o).unwrap();
     assert!(finished(&s));
     assert_eq!(plan_json_value(&out), serde_json::to_value(&other).unwrap());
     let mut o = opts(&junk);
     o.force = true;
-    run::run(&plan, &fake_agents, &fake_envs, &o).unwrap();
+    run::run(&runnable(&plan), &fake_agents, &fake_envs, &o).unwrap();
     assert_eq!(
         fs::read_to_string(junk.join("notes.txt")).unwrap(),
         "mine",
@@ -375,7 +381,7 @@ fn interrupted_run(out: &Path, plan: &Plan, at: u64) {
         env_steps: at,
         in_evaluation: false,
     });
-    assert!(run::run(plan, &fake_agents, &fake_envs, &o)
+    assert!(run::run(&runnable(plan), &fake_agents, &fake_envs, &o)
         .unwrap()
         .interrupted());
 }
@@ -383,7 +389,7 @@ fn interrupted_run(out: &Path, plan: &Plan, at: u64) {
 fn resume(out: &Path, plan: &Plan) -> Result<run::RunSummary, RunError> {
     let mut o = opts(out);
     o.resume = true;
-    run::run(plan, &fake_agents, &fake_envs, &o)
+    run::run(&runnable(plan), &fake_agents, &fake_envs, &o)
 }
 
 fn seed_error(s: &run::RunSummary) -> String {
@@ -449,7 +455,7 @@ fn missing_or_corrupt_checkpoints_are_clear_errors_and_lose_nothing() {
         true
     );
     let whole = dir.path().join("whole");
-    run::run(&plan, &fake_agents, &fake_envs, &opts(&whole)).unwrap();
+    run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&whole)).unwrap();
     assert_eq!(episodes_and_evals(&out, 0), episodes_and_evals(&whole, 0));
 }
 
@@ -473,7 +479,7 @@ fn a_write_failure_stops_the_seed_cleanly_and_a_resume_completes_it() {
     fs::remove_file(&blocker).unwrap();
     assert!(finished(&resume(&out, &plan).unwrap()));
     let whole = dir.path().join("whole");
-    run::run(&plan, &fake_agents, &fake_envs, &opts(&whole)).unwrap();
+    run::run(&runnable(&plan), &fake_agents, &fake_envs, &opts(&whole)).unwrap();
     assert_eq!(episodes_and_evals(&out, 0), episodes_and_evals(&whole, 0));
 }
 
@@ -488,7 +494,7 @@ fn environment_errors_end_the_episode_and_repeated_ones_stop_the_seed() {
         }
         Ok(Box::new(e))
     };
-    let s = run::run(&plan, &fake_agents, &envs, &opts(dir.path())).unwrap();
+    let s = run::run(&runnable(&plan), &fake_agents, &envs, &opts(dir.path())).unwrap();
     let e = seed_error(&s);
     assert!(
         e.contains("fake divergence") && e.contains("`reach`"),

@@ -34,7 +34,7 @@ fn sac_weights_cross_stages_and_resume_is_exact() {
     let mut plan = three_stage_plan(12);
     plan.stages[2].params.batch_size = 4; // a parameter the learner must really switch to
     let whole = dir.path().join("whole");
-    let s = run::run(&plan, &sac, &envs, &opts(&whole)).unwrap();
+    let s = run::run(&runnable(&plan), &sac, &envs, &opts(&whole)).unwrap();
     assert!(
         s.seeds
             .iter()
@@ -80,17 +80,21 @@ fn sac_weights_cross_stages_and_resume_is_exact() {
         env_steps: 17,
         in_evaluation: false,
     });
-    assert!(run::run(&plan, &sac, &envs, &o).unwrap().interrupted());
+    assert!(run::run(&runnable(&plan), &sac, &envs, &o)
+        .unwrap()
+        .interrupted());
     let mut o = opts(&parts);
     o.resume = true;
     o.stop_at = Some(StopAt {
         env_steps: 50,
         in_evaluation: false,
     });
-    assert!(run::run(&plan, &sac, &envs, &o).unwrap().interrupted());
+    assert!(run::run(&runnable(&plan), &sac, &envs, &o)
+        .unwrap()
+        .interrupted());
     let mut o = opts(&parts);
     o.resume = true;
-    let s = run::run(&plan, &sac, &envs, &o).unwrap();
+    let s = run::run(&runnable(&plan), &sac, &envs, &o).unwrap();
     assert!(
         matches!(s.seeds[0].1, SeedOutcome::Finished { .. }),
         "{s:?}"

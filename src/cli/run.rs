@@ -1,7 +1,7 @@
 //! `kcacc run FILE|PLAN|RUN_DIR`: train a curriculum, every stage and seed, into a run
 //! directory; Ctrl-C checkpoints and stops, `--resume` continues.
 
-use kcac::plan::Plan;
+use kcac::plan::{Plan, RunnablePlan};
 use kcac::run::backends::{self, SacAgent};
 use kcac::run::{
     self, Agent, AgentError, CheckpointEvery, Progress, RunOptions, SeedOutcome, StopAt, StopFlag,
@@ -157,7 +157,10 @@ pub fn run(args: Args) -> ExitCode {
             out.display()
         );
     }
-    let summary = match run::run(&plan, &agents, &backends::task_env, &opts) {
+    let summary = match RunnablePlan::new(plan)
+        .map_err(run::RunError::from)
+        .and_then(|plan| run::run(&plan, &agents, &backends::task_env, &opts))
+    {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

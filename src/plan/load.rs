@@ -207,6 +207,127 @@ pub fn parse_plan(text: &str, file: &Path) -> Result<Plan, PlanLoadError> {
     Ok(plan)
 }
 
+/// A plan the runner can take as it is: consistent ([`validate`] finds nothing), with at
+/// least one stage and at least one seed, each seed once. Made once, where the plan is
+/// loaded or compiled; the executor relies on it and checks nothing again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunnablePlan {
+    plan: Plan,
+}
+
+/// Why a plan cannot be run: its problems, the first one the headline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NotRunnable {
+    pub issues: Vec<Issue>,
+}
+
+impl fmt::Display for NotRunnable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Some(first) = self.issues.first() else {
+            return f.write_str("it is not runnable");
+        };
+        f.write_str(&first.message)?;
+        let more = self.issues.len() - 1;
+        if more > 0 {
+            write!(
+                f,
+                " (and {more} more problem{})",
+                if more == 1 { "" } else { "s" }
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for NotRunnable {}
+
+impl RunnablePlan {
+    /// Check `plan` ([`validate`], then what running needs beyond consistency).
+    pub fn new(plan: Plan) -> Result<RunnablePlan, NotRunnable> {
+        // What running needs, in the runner's own words, before consistency.
+        let first = if plan.stages.is_empty() {
+            Some(Issue {
+                path: JsonPath::root().key("stages"),
+                message: "it has no stages".into(),
+            })
+        } else {
+            seeds_issue(&plan.seeds)
+        };
+        let issues = match first {
+            Some(issue) => vec![issue],
+            None => validate(&plan),
+        };
+        if issues.is_empty() {
+            Ok(RunnablePlan { plan })
+        } else {
+            Err(NotRunnable { issues })
+        }
+    }
+
+    /// The same plan with other seeds (`kcacc run --seeds N`, `--seed S`); only the seeds
+    /// are checked, the rest was.
+    pub fn with_seeds(self, seeds: Vec<u64>) -> Result<RunnablePlan, NotRunnable> {
+        if let Some(issue) = seeds_issue(&seeds) {
+            return Err(NotRunnable {
+                issues: vec![issue],
+            });
+        }
+        let mut plan = self.plan;
+        plan.seeds = seeds;
+        Ok(RunnablePlan { plan })
+    }
+
+    /// The task of every stage, in stage order.
+    pub fn stage_tasks(&self) -> Vec<&Task> {
+        let plan = &self.plan;
+        plan.stages
+            .iter()
+            .map(|s| {
+                plan.tasks
+                    .iter()
+                    .find(|t| t.name == s.task)
+                    .expect("a runnable plan defines the task of every stage")
+            })
+            .collect()
+    }
+
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    pub fn into_plan(self) -> Plan {
+        self.plan
+    }
+}
+
+impl std::ops::Deref for RunnablePlan {
+    type Target = Plan;
+
+    fn deref(&self) -> &Plan {
+        &self.plan
+    }
+}
+
+/// The seeds' problem, if any: none, or one listed twice.
+fn seeds_issue(seeds: &[u64]) -> Option<Issue> {
+    let path = JsonPath::root().key("seeds");
+    if seeds.is_empty() {
+        return Some(Issue {
+            path,
+            message: "it has no seeds".into(),
+        });
+    }
+    let mut seen = HashSet::new();
+    seeds
+        .iter()
+        .enumerate()
+        .find(|(_, s)| !seen.insert(**s))
+        .map(|(i, s)| Issue {
+            path: path.index(i),
+            message: format!("seed {s} is listed twice"),
+        })
+}
+
 /// serde_json appends " at line L column C"; the error carries those separately.
 fn strip_position(e: &serde_json::Error) -> String {
     let s = e.to_string();

@@ -21,6 +21,9 @@ pub use front::{
     compile_file, load_compilation, plan_from_path, CompileFailure, Loaded, PlanSourceError,
 };
 pub use ir::*;
-pub use load::{load_plan, parse_plan, validate, Issue, PlanLoadError, PlanLoadErrorKind};
+pub use load::{
+    load_plan, parse_plan, validate, Issue, NotRunnable, PlanLoadError, PlanLoadErrorKind,
+    RunnablePlan,
+};
 pub use lower::{DEFAULT_EVALUATION, DEFAULT_SEEDS};
 pub use write::{plan_to_json, value_to_json};

@@ -133,7 +133,7 @@ pub struct Report {
 /// The default report directory: `RUN_DIR/report` for one run, `./report` for several.
 pub fn default_out(dirs: &[PathBuf]) -> PathBuf {
     match dirs {
-        [one] => one.join("report"),
+        [one] => crate::run::RunDir::new(one).report_dir(),
         _ => PathBuf::from("report"),
     }
 }

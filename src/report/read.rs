@@ -1,9 +1,11 @@
-//! Reading a run directory written by `kcacc run`: the plan (only the parts a report
-//! needs), every seed's episodes, evaluations and events. Runs still in progress, or cut
-//! short by a crash, read fine: an incomplete trailing line is ignored.
+//! Reading a run directory written by `kcacc run`, through the run's own contracts: the
+//! typed plan, the log rows (`run::EpisodeRow`, `run::EvalRow`, by header name) and the
+//! typed events (`run::Record`), at the paths `run::RunDir` names. Runs still in progress,
+//! or cut short by a crash, read fine: an incomplete trailing line is ignored.
 
 use super::ReportError;
-use serde_json::Value;
+use crate::plan::{Plan, Reduce, Stage, Transition};
+use crate::run::{self, LogError, LogReadError, RunDir};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -55,7 +57,7 @@ pub struct EpisodeRec {
     pub steps: u64,
     pub episode_return: f64,
     pub success: f64,
-    /// Seconds of this episode (NaN where the log has no `wall_s` column).
+    /// Seconds of this episode.
     pub wall_s: f64,
     pub elapsed_s: f64,
 }
@@ -85,9 +87,29 @@ fn plan_err(dir: &Path, what: impl Into<String>) -> ReportError {
     }
 }
 
+impl From<LogError> for ReportError {
+    fn from(e: LogError) -> ReportError {
+        ReportError::Csv {
+            path: e.path,
+            line: e.line,
+            message: e.message,
+        }
+    }
+}
+
+impl From<LogReadError> for ReportError {
+    fn from(e: LogReadError) -> ReportError {
+        match e {
+            LogReadError::Io { path, source } => ReportError::Io { path, source },
+            LogReadError::Bad(e) => e.into(),
+        }
+    }
+}
+
 /// Read one run directory.
 pub fn read_run(dir: &Path) -> Result<RunData, ReportError> {
-    let plan_path = dir.join("plan.json");
+    let run = RunDir::new(dir);
+    let plan_path = run.plan_path();
     if !plan_path.exists() {
         return Err(plan_err(
             dir,
@@ -95,42 +117,36 @@ pub fn read_run(dir: &Path) -> Result<RunData, ReportError> {
         ));
     }
     let text = fs::read_to_string(&plan_path).map_err(io(&plan_path))?;
-    let plan: Value =
+    // The plan's schema, typed; its consistency was checked when the run started.
+    let plan: Plan =
         serde_json::from_str(&text).map_err(|e| plan_err(dir, format!("plan.json: {e}")))?;
-    let curriculum = plan["curriculum"]
-        .as_str()
-        .ok_or_else(|| plan_err(dir, "plan.json has no curriculum"))?
-        .to_string();
-    let stages_v = plan["stages"]
-        .as_array()
-        .filter(|s| !s.is_empty())
-        .ok_or_else(|| plan_err(dir, "plan.json has no stages"))?;
-    let stages: Vec<StageInfo> = stages_v.iter().map(stage_info).collect();
+    if plan.stages.is_empty() {
+        return Err(plan_err(dir, "plan.json has no stages"));
+    }
+    let stages: Vec<StageInfo> = plan.stages.iter().map(stage_info).collect();
     let target = &stages[stages.len() - 1].task;
-    let task = plan["tasks"]
-        .as_array()
-        .and_then(|ts| ts.iter().find(|t| t["name"].as_str() == Some(target)))
+    let task = plan
+        .tasks
+        .iter()
+        .find(|t| &t.name == target)
         .ok_or_else(|| {
             plan_err(
                 dir,
                 format!("plan.json does not define the target task `{target}`"),
             )
         })?;
-    let solved_above = task["success"]["solved_above"].as_f64().unwrap_or(0.9);
-    let reduce = task["success"]["reduce"]
-        .as_str()
-        .unwrap_or("last")
-        .to_string();
-    let plan_seeds: Vec<u64> = plan["seeds"]
-        .as_array()
-        .map(|s| s.iter().filter_map(Value::as_u64).collect())
-        .unwrap_or_default();
+    let solved_above = task.success.solved_above.value;
+    let reduce = match task.success.reduce {
+        Reduce::Last => "last",
+        Reduce::Mean => "mean",
+        Reduce::Max => "max",
+    }
+    .to_string();
 
     let mut seeds = Vec::new();
     let mut missing_seeds = Vec::new();
-    for seed in plan_seeds {
-        let seed_dir = dir.join(format!("seed_{seed}"));
-        let episodes_path = seed_dir.join("episodes.csv");
+    for &seed in &plan.seeds {
+        let episodes_path = run.episodes(seed);
         if !episodes_path.exists() {
             missing_seeds.push(seed);
             continue;
@@ -140,26 +156,26 @@ pub fn read_run(dir: &Path) -> Result<RunData, ReportError> {
             missing_seeds.push(seed);
             continue;
         }
-        let evals_path = seed_dir.join("evals.csv");
+        let evals_path = run.evals(seed);
         let evals = if evals_path.exists() {
             read_evals(&evals_path)?
         } else {
             Vec::new()
         };
-        let (finished, finished_wall) = read_finished(&seed_dir.join("events.jsonl"));
+        let finished_wall = read_finished(&run.events(seed))?;
         let wall_s =
             finished_wall.unwrap_or_else(|| episodes.last().map(|e| e.elapsed_s).unwrap_or(0.0));
         seeds.push(SeedData {
             seed,
             episodes,
             evals,
-            finished,
+            finished: finished_wall.is_some(),
             wall_s,
         });
     }
     Ok(RunData {
         dir: dir.to_path_buf(),
-        curriculum,
+        curriculum: plan.curriculum,
         stages,
         solved_above,
         reduce,
@@ -168,181 +184,73 @@ pub fn read_run(dir: &Path) -> Result<RunData, ReportError> {
     })
 }
 
-fn stage_info(s: &Value) -> StageInfo {
-    let t = &s["transition"];
-    let num = |v: &Value| {
-        v.as_f64()
-            .map(|x| format!("{x}"))
-            .unwrap_or_else(|| v.to_string())
-    };
-    let (transition, success_window) = match t["kind"].as_str() {
-        Some("episodes") => (format!("for {} episodes", t["episodes"]), None),
-        Some("metric") => {
-            let cmp = match t["cmp"].as_str() {
-                Some("ge") => ">=",
-                Some("gt") => ">",
-                Some("le") => "<=",
-                Some("lt") => "<",
-                _ => "?",
-            };
-            let metric = t["metric"].as_str().unwrap_or("?");
-            let window = t["window"].as_u64().map(|w| w as u32);
-            (
-                format!(
-                    "until {metric} {cmp} {} over {} episodes, at most {}",
-                    num(&t["threshold"]),
-                    t["window"],
-                    t["at_most"]
-                ),
-                if metric == "success" { window } else { None },
-            )
-        }
-        _ => (t.to_string(), None),
+fn stage_info(s: &Stage) -> StageInfo {
+    let (transition, success_window) = match &s.transition {
+        Transition::Episodes { episodes } => (format!("for {episodes} episodes"), None),
+        Transition::Metric {
+            metric,
+            cmp,
+            threshold,
+            window,
+            at_most,
+        } => (
+            format!(
+                "until {} {} {} over {window} episodes, at most {at_most}",
+                metric.as_str(),
+                cmp.symbol(),
+                threshold.value
+            ),
+            (*metric == crate::plan::Metric::Success).then_some(*window),
+        ),
     };
     StageInfo {
-        task: s["task"].as_str().unwrap_or("?").to_string(),
+        task: s.task.clone(),
         transition,
         success_window,
-        max_episodes: s["max_episodes"].as_u64().unwrap_or(0) as u32,
-        params: s["params"]["name"].as_str().unwrap_or("?").to_string(),
+        max_episodes: s.max_episodes,
+        params: s.params.name.clone(),
     }
-}
-
-/// The complete lines of a log (an unterminated last line is a write in progress or torn).
-fn complete_lines(path: &Path) -> Result<String, ReportError> {
-    let mut text = fs::read_to_string(path).map_err(io(path))?;
-    match text.rfind('\n') {
-        Some(i) => text.truncate(i + 1),
-        None => text.clear(),
-    }
-    Ok(text)
-}
-
-/// Rows of a CSV log by column name: the `required` ones, then the `optional` ones (NaN
-/// where the log lacks the column).
-fn read_rows(
-    path: &Path,
-    required: &[&str],
-    optional: &[&str],
-) -> Result<Vec<Vec<f64>>, ReportError> {
-    let text = complete_lines(path)?;
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    let bad = |line: u64, message: String| ReportError::Csv {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
-    let headers = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
-    let mut index: Vec<Option<usize>> = required
-        .iter()
-        .map(|c| {
-            headers
-                .iter()
-                .position(|h| h == *c)
-                .map(Some)
-                .ok_or_else(|| bad(1, format!("no column `{c}`")))
-        })
-        .collect::<Result<_, _>>()?;
-    index.extend(
-        optional
-            .iter()
-            .map(|c| headers.iter().position(|h| h == *c)),
-    );
-    let names: Vec<&str> = required.iter().chain(optional).copied().collect();
-    let mut rows = Vec::new();
-    for (i, rec) in reader.records().enumerate() {
-        let line = i as u64 + 2;
-        let rec = rec.map_err(|e| bad(line, e.to_string()))?;
-        let row = index
-            .iter()
-            .zip(&names)
-            .map(|(&j, name)| {
-                let field = j.and_then(|j| rec.get(j)).unwrap_or("");
-                if field.is_empty() {
-                    Ok(f64::NAN)
-                } else {
-                    field.parse::<f64>().map_err(|_| {
-                        bad(line, format!("column `{name}`: `{field}` is not a number"))
-                    })
-                }
-            })
-            .collect::<Result<Vec<f64>, _>>()?;
-        rows.push(row);
-    }
-    Ok(rows)
 }
 
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRec>, ReportError> {
-    let rows = read_rows(
-        path,
-        &[
-            "stage",
-            "stage_episode",
-            "episode",
-            "env_steps",
-            "steps",
-            "return",
-            "success",
-            "elapsed_s",
-        ],
-        &["wall_s"],
-    )?;
-    Ok(rows
+    Ok(run::read_episodes(path)?
+        .rows
         .into_iter()
         .map(|r| EpisodeRec {
-            stage: r[0] as usize,
-            stage_episode: r[1] as u32,
-            episode: r[2] as u64,
-            env_steps: r[3] as u64,
-            steps: r[4] as u64,
-            episode_return: r[5],
-            success: r[6],
-            elapsed_s: r[7],
-            wall_s: r[8],
+            stage: r.stage,
+            stage_episode: r.stage_episode,
+            episode: r.episode,
+            env_steps: r.env_steps,
+            steps: u64::from(r.steps),
+            episode_return: r.episode_return,
+            success: r.success,
+            wall_s: r.wall_s,
+            elapsed_s: r.elapsed_s,
         })
         .collect())
 }
 
 pub fn read_evals(path: &Path) -> Result<Vec<EvalRec>, ReportError> {
-    let rows = read_rows(
-        path,
-        &[
-            "stage",
-            "stage_episode",
-            "env_steps",
-            "eval",
-            "success",
-            "return",
-        ],
-        &[],
-    )?;
-    Ok(rows
+    Ok(run::read_evals(path)?
         .into_iter()
         .map(|r| EvalRec {
-            stage: r[0] as usize,
-            stage_episode: r[1] as u32,
-            env_steps: r[2] as u64,
-            eval: r[3] as u32,
-            success: r[4],
-            episode_return: r[5],
+            stage: r.stage,
+            stage_episode: r.stage_episode,
+            env_steps: r.env_steps,
+            eval: r.eval,
+            success: r.success,
+            episode_return: r.episode_return,
         })
         .collect())
 }
 
-/// Whether the seed's events say it finished, and its wall time then.
-fn read_finished(path: &Path) -> (bool, Option<f64>) {
-    let Ok(text) = complete_lines(path) else {
-        return (false, None);
+/// The seed's wall time if its events say it finished; `None` if not, or if it has no
+/// events yet.
+fn read_finished(path: &Path) -> Result<Option<f64>, ReportError> {
+    let text = match run::complete_text(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io(path)(e)),
     };
-    let mut finished = (false, None);
-    for line in text.lines() {
-        if let Ok(v) = serde_json::from_str::<Value>(line) {
-            if v["event"] == "finished" {
-                finished = (true, v["wall_s"].as_f64());
-            } else if v["event"] == "resumed" {
-                finished = (false, None);
-            }
-        }
-    }
-    finished
+    Ok(run::finished(&run::parse_events(&text, path)?))
 }

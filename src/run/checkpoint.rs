@@ -10,6 +10,7 @@
 use super::agent::Agent;
 use super::error::RunError;
 use super::files;
+use super::layout::{latest_dir, previous_dir, AGENT_DIR, PARTIAL_ACTIONS, STATE_JSON};
 use super::transition::Fired;
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -17,10 +18,6 @@ use std::path::{Path, PathBuf};
 
 /// Bumped when `state.json` changes incompatibly.
 pub const CHECKPOINT_FORMAT: u32 = 1;
-
-pub const STATE_JSON: &str = "state.json";
-pub const AGENT_DIR: &str = "agent";
-pub const PARTIAL_ACTIONS: &str = "partial_actions.f32";
 
 /// Byte lengths of the logs when the checkpoint was taken; resume cuts the logs back to
 /// these, so rows written after the checkpoint are produced again, identically.
@@ -82,17 +79,6 @@ pub struct SeedState {
     pub logs: LogLengths,
 }
 
-/// The newest checkpoint of a seed's `checkpoints/` directory.
-pub fn latest_dir(checkpoints: &Path) -> PathBuf {
-    checkpoints.join("latest")
-}
-
-/// The checkpoint before the newest (kept by the rotation; resume falls back to it when
-/// `latest` is missing).
-pub fn previous_dir(checkpoints: &Path) -> PathBuf {
-    checkpoints.join("previous")
-}
-
 /// Write a checkpoint. `agent` is `None` for a finished seed (its weights are in the stage
 /// checkpoints; a learner's replay buffer need not be kept).
 pub fn save(
@@ -139,7 +125,8 @@ pub fn save(
         fs::remove_dir_all(&latest).map_err(|e| RunError::io("remove", &latest, e))?;
     }
     fs::rename(&tmp, &latest).map_err(|e| RunError::io("rename", &tmp, e))?;
-    Ok(())
+    // The renames are durable once the directory is (the files in `tmp` were synced).
+    crate::atomic::sync_dir(checkpoints).map_err(|e| RunError::io("sync", checkpoints, e))
 }
 
 /// A loaded checkpoint: its state, the directory it came from, and the partial episode's

@@ -65,3 +65,9 @@ impl RunError {
         }
     }
 }
+
+impl From<crate::plan::NotRunnable> for RunError {
+    fn from(e: crate::plan::NotRunnable) -> RunError {
+        RunError::Plan(e.to_string())
+    }
+}

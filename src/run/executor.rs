@@ -6,18 +6,19 @@ use super::checkpoint::{
     self, AfterEpisode, LogLengths, PartialEpisode, SeedState, CHECKPOINT_FORMAT,
 };
 use super::error::RunError;
+use super::events::{
+    CheckpointKind, EnvErrorAt, Event, Events, InterruptedAt, LearnerConfig, Phase,
+};
 use super::files::{self, AppendLog};
-use super::layout::{Prepared, RunDir};
-use super::logs::{self, EpisodeRow, EvalRow, Events};
+use super::layout::{self, Prepared, RunDir};
+use super::logs::{self, Ended, EpisodeRow, EvalRow};
 use super::params::sac_config;
 use super::progress::{Progress, SeedBar};
 use super::seeds::{episode_seed, eval_seed};
 use super::signal::StopFlag;
 use super::transition::{Fired, TransitionTracker};
 use crate::env::EnvError;
-use crate::plan::{Plan, Reduce, Stage, Task, Transition};
-use crate::rl::{EntCoefConfig, SacConfig};
-use serde_json::{json, Value};
+use crate::plan::{Plan, Reduce, RunnablePlan, Stage, Task};
 use std::collections::VecDeque;
 use std::fs;
 use std::path::PathBuf;
@@ -134,18 +135,21 @@ struct Ctx<'a> {
     evals_header: Vec<u8>,
 }
 
-/// Run (or continue) every seed of `plan` into `opts.out`.
+/// Run (or continue) every seed of `plan` into `opts.out`. The plan was checked when it was
+/// made runnable ([`RunnablePlan::new`]); what is checked here is what only running can
+/// tell (that the simulator can set every stage up).
 ///
 /// Errors returned here happen before anything is written (or, with `--resume`, before
 /// anything is changed); a seed that fails later is reported in its [`SeedOutcome`] and
 /// leaves complete logs and its last checkpoint behind.
 pub fn run(
-    plan: &Plan,
+    plan: &RunnablePlan,
     agents: &AgentFactory<'_>,
     envs: &EnvFactory<'_>,
     opts: &RunOptions,
 ) -> Result<RunSummary, RunError> {
-    let stage_tasks = stage_tasks(plan)?;
+    let stage_tasks = plan.stage_tasks();
+    let plan: &Plan = plan.plan();
     let (obs_dim, act_dim) = preflight(plan, &stage_tasks, envs)?;
     let dir = RunDir::new(&opts.out);
     let prepared = dir.prepare(plan, opts.resume, opts.force)?;
@@ -198,54 +202,6 @@ pub fn run(
         resumed: prepared == Prepared::Resume,
         seeds,
     })
-}
-
-fn stage_tasks(plan: &Plan) -> Result<Vec<&Task>, RunError> {
-    if plan.stages.is_empty() {
-        return Err(RunError::Plan("it has no stages".into()));
-    }
-    if plan.seeds.is_empty() {
-        return Err(RunError::Plan("it has no seeds".into()));
-    }
-    let mut seen = std::collections::HashSet::new();
-    if let Some(dup) = plan.seeds.iter().find(|s| !seen.insert(**s)) {
-        return Err(RunError::Plan(format!("seed {dup} is listed twice")));
-    }
-    plan.stages
-        .iter()
-        .enumerate()
-        .map(|(i, stage)| {
-            let task = plan
-                .tasks
-                .iter()
-                .find(|t| t.name == stage.task)
-                .ok_or_else(|| {
-                    RunError::Plan(format!(
-                        "stage {} uses task `{}`, which the plan does not define",
-                        i + 1,
-                        stage.task
-                    ))
-                })?;
-            let limit = match &stage.transition {
-                Transition::Episodes { episodes } => *episodes,
-                Transition::Metric { at_most, .. } => *at_most,
-            };
-            if limit == 0 {
-                return Err(RunError::Plan(format!(
-                    "stage {} (task `{}`) has no episodes",
-                    i + 1,
-                    stage.task
-                )));
-            }
-            if task.episode_steps == 0 {
-                return Err(RunError::Plan(format!(
-                    "task `{}` has episodes of 0 steps",
-                    task.name
-                )));
-            }
-            Ok(task)
-        })
-        .collect()
 }
 
 /// Build every stage's environment once before writing anything, so that a task the
@@ -384,26 +340,6 @@ struct Worker<'a> {
     component_sums: Vec<f64>,
 }
 
-fn config_json(c: &SacConfig) -> Value {
-    json!({
-        "learning_rate": c.learning_rate,
-        "tau": c.tau,
-        "gamma": c.gamma,
-        "ent_coef": match c.ent_coef {
-            EntCoefConfig::Fixed(v) => json!({"mode": "fixed", "value": v}),
-            EntCoefConfig::Auto { init } => json!({"mode": "auto", "init": init}),
-        },
-        "target_entropy": c.target_entropy,
-        "batch_size": c.batch_size,
-        "buffer_size": c.buffer_size,
-        "learning_starts": c.learning_starts,
-        "train_freq": c.train_freq,
-        "gradient_steps": c.gradient_steps,
-        "hidden": c.hidden,
-        "n_step": c.n_step,
-    })
-}
-
 fn agent_err(what: &str) -> impl Fn(super::agent::AgentError) -> RunError + '_ {
     move |e| RunError::Agent(format!("{what}: {e}"))
 }
@@ -429,11 +365,9 @@ impl<'a> Worker<'a> {
     /// A seed directory without a checkpoint whose episode log holds no episode (the
     /// process died while the seed was starting): nothing to lose by starting it again.
     fn never_got_going(ctx: &Ctx<'_>, seed: u64) -> bool {
-        let cp = checkpoint::latest_dir(&ctx.dir.checkpoints(seed));
-        let no_checkpoint = !cp.join(checkpoint::STATE_JSON).exists()
-            && !checkpoint::previous_dir(&ctx.dir.checkpoints(seed))
-                .join(checkpoint::STATE_JSON)
-                .exists();
+        let cps = ctx.dir.checkpoints(seed);
+        let no_checkpoint = !layout::latest_dir(&cps).join(layout::STATE_JSON).exists()
+            && !layout::previous_dir(&cps).join(layout::STATE_JSON).exists();
         let episodes = fs::metadata(ctx.dir.episodes(seed))
             .map(|m| m.len())
             .unwrap_or(0);
@@ -533,18 +467,15 @@ impl<'a> Worker<'a> {
             },
         };
         let mut w = Worker::new(ctx, seed, state, agent, logs)?;
-        w.emit(
-            "seed_start",
-            json!({
-                "curriculum": ctx.plan.curriculum,
-                "stages": ctx.plan.stages.len(),
-                "obs_dim": ctx.obs_dim,
-                "act_dim": ctx.act_dim,
-                "kcacc_version": env!("CARGO_PKG_VERSION"),
-            }),
-        )?;
+        w.emit(Event::SeedStart {
+            curriculum: ctx.plan.curriculum.clone(),
+            stages: ctx.plan.stages.len(),
+            obs_dim: ctx.obs_dim,
+            act_dim: ctx.act_dim,
+            kcacc_version: env!("CARGO_PKG_VERSION").into(),
+        })?;
         w.emit_stage_start(None)?;
-        w.checkpoint("start", false)?;
+        w.checkpoint(CheckpointKind::Start, false)?;
         Ok(w)
     }
 
@@ -580,7 +511,7 @@ impl<'a> Worker<'a> {
         let config = sac_config(&ctx.plan.stages[state.stage].params);
         let mut agent = (ctx.agents)(ctx.obs_dim, ctx.act_dim, &config, seed)
             .map_err(agent_err("creating the learner"))?;
-        let agent_dir = loaded.dir.join(checkpoint::AGENT_DIR);
+        let agent_dir = loaded.dir.join(layout::AGENT_DIR);
         agent
             .load_checkpoint(&agent_dir)
             .map_err(|e| RunError::Resume {
@@ -597,18 +528,19 @@ impl<'a> Worker<'a> {
         );
         let partial = state.partial.clone();
         let mut w = Worker::new(ctx, seed, state, agent, logs)?;
-        w.emit(
-            "resumed",
-            json!({
-                "checkpoint": loaded.dir.file_name().and_then(|n| n.to_str()),
-                "fell_back_to_previous": loaded.fell_back,
-                "stage": w.state.stage + 1,
-                "stage_episode": w.tracker.episodes(),
-                "episode": w.state.episodes,
-                "env_steps": w.state.env_steps,
-                "partial_steps": partial.as_ref().map(|p| p.steps),
-            }),
-        )?;
+        w.emit(Event::Resumed {
+            checkpoint: loaded
+                .dir
+                .file_name()
+                .and_then(|n| n.to_str())
+                .map(String::from),
+            fell_back_to_previous: loaded.fell_back,
+            stage: w.state.stage + 1,
+            stage_episode: w.tracker.episodes(),
+            episode: w.state.episodes,
+            env_steps: w.state.env_steps,
+            partial_steps: partial.as_ref().map(|p| p.steps),
+        })?;
         w.state.partial = None;
         if let Some(p) = partial {
             w.replay = Some((p, loaded.partial_actions));
@@ -622,9 +554,9 @@ impl<'a> Worker<'a> {
         self.elapsed_base + self.session_start.elapsed().as_secs_f64()
     }
 
-    fn emit(&mut self, kind: &str, fields: Value) -> Result<(), RunError> {
+    fn emit(&mut self, event: Event) -> Result<(), RunError> {
         let elapsed = self.elapsed();
-        self.events.emit(kind, elapsed, fields)
+        self.events.emit(event, elapsed)
     }
 
     fn stage(&self) -> &'a Stage {
@@ -642,22 +574,19 @@ impl<'a> Worker<'a> {
             .agent
             .weights_digest()
             .map_err(agent_err("weights digest"))?;
-        self.emit(
-            "stage_start",
-            json!({
-                "stage": self.state.stage + 1,
-                "stages": self.ctx.plan.stages.len(),
-                "task": stage.task,
-                "episode": self.state.episodes,
-                "env_steps": self.state.env_steps,
-                "transition": stage.transition,
-                "max_episodes": stage.max_episodes,
-                "params": stage.params.name,
-                "config": config_json(&config),
-                "transfer": transfer_applied.map(|_| stage.transfer),
-                "weights_digest": digest,
-            }),
-        )?;
+        self.emit(Event::StageStart {
+            stage: self.state.stage + 1,
+            stages: self.ctx.plan.stages.len(),
+            task: stage.task.clone(),
+            episode: self.state.episodes,
+            env_steps: self.state.env_steps,
+            transition: stage.transition.clone(),
+            max_episodes: stage.max_episodes,
+            params: stage.params.name.clone(),
+            config: LearnerConfig::from(&config),
+            transfer: transfer_applied.map(|_| stage.transfer),
+            weights_digest: digest,
+        })?;
         self.bar.stage_changed();
         self.describe();
         Ok(())
@@ -679,7 +608,9 @@ impl<'a> Worker<'a> {
         let result = self.run_inner();
         if let Err(e) = &result {
             // Best effort: the error is returned either way.
-            let _ = self.emit("error", json!({ "message": e.to_string() }));
+            let _ = self.emit(Event::Error {
+                message: e.to_string(),
+            });
             self.bar.finish(&format!("failed: {e}"));
         }
         result
@@ -693,11 +624,14 @@ impl<'a> Worker<'a> {
         }
         while !self.state.finished {
             if self.ctx.opts.stop.is_requested() {
-                self.emit(
-                    "interrupted",
-                    json!({ "episode": self.state.episodes, "env_steps": self.state.env_steps }),
-                )?;
-                self.checkpoint("interrupt", false)?;
+                self.emit(Event::Interrupted {
+                    episode: self.state.episodes,
+                    during: InterruptedAt::Training {
+                        env_steps: self.state.env_steps,
+                        partial_steps: None,
+                    },
+                })?;
+                self.checkpoint(CheckpointKind::Interrupt, false)?;
                 return Ok(self.interrupted());
             }
             match self.train_episode()? {
@@ -710,11 +644,12 @@ impl<'a> Worker<'a> {
             }
         }
         let elapsed_s = self.elapsed();
-        self.emit(
-            "finished",
-            json!({ "episodes": self.state.episodes, "env_steps": self.state.env_steps, "wall_s": elapsed_s }),
-        )?;
-        self.checkpoint("final", false)?;
+        self.emit(Event::Finished {
+            episodes: self.state.episodes,
+            env_steps: self.state.env_steps,
+            wall_s: elapsed_s,
+        })?;
+        self.checkpoint(CheckpointKind::Final, false)?;
         self.bar.finish(&format!(
             "finished: {} episodes, {} env steps",
             self.state.episodes, self.state.env_steps
@@ -785,7 +720,7 @@ impl<'a> Worker<'a> {
             self.actions = actions;
         }
         let max_steps = task.episode_steps;
-        let mut ended = "time_limit";
+        let mut ended = Ended::TimeLimit;
         let mut fatal = None;
         while acc.steps < max_steps {
             if self.ctx.opts.stop.is_requested() {
@@ -798,12 +733,15 @@ impl<'a> Worker<'a> {
                     learn_s: acc.learn_s,
                     wall_s: wall_before + started.elapsed().as_secs_f64(),
                 };
-                self.emit(
-                    "interrupted",
-                    json!({ "episode": episode, "env_steps": self.state.env_steps, "partial_steps": acc.steps }),
-                )?;
+                self.emit(Event::Interrupted {
+                    episode,
+                    during: InterruptedAt::Training {
+                        env_steps: self.state.env_steps,
+                        partial_steps: Some(acc.steps),
+                    },
+                })?;
                 self.state.partial = Some(partial);
-                self.checkpoint("interrupt", true)?;
+                self.checkpoint(CheckpointKind::Interrupt, true)?;
                 return Ok(EpisodeEnd::Interrupted);
             }
             let t = Instant::now();
@@ -818,11 +756,15 @@ impl<'a> Worker<'a> {
             let step = match step {
                 Ok(step) => step,
                 Err(e) => {
-                    ended = "env_error";
-                    self.emit(
-                        "env_error",
-                        json!({ "episode": episode, "stage_episode": stage_episode, "step": acc.steps, "message": e.to_string() }),
-                    )?;
+                    ended = Ended::EnvError;
+                    self.emit(Event::EnvError {
+                        during: EnvErrorAt::Training {
+                            episode,
+                            stage_episode,
+                        },
+                        step: acc.steps,
+                        message: e.to_string(),
+                    })?;
                     self.state.env_error_streak += 1;
                     if self.state.env_error_streak >= MAX_ENV_ERROR_STREAK {
                         fatal = Some(RunError::Env {
@@ -863,14 +805,14 @@ impl<'a> Worker<'a> {
                 self.bar.set_steps(self.state.env_steps);
             }
             if step.terminated {
-                ended = "terminal";
+                ended = Ended::Terminal;
                 break;
             }
             if step.truncated {
                 break;
             }
         }
-        if ended != "env_error" {
+        if ended != Ended::EnvError {
             self.state.env_error_streak = 0;
         }
         let stats = self
@@ -881,7 +823,7 @@ impl<'a> Worker<'a> {
         let row = EpisodeRow {
             seed: self.seed,
             stage: self.state.stage + 1,
-            task: &task.name,
+            task: task.name.clone(),
             stage_episode,
             episode,
             env_steps: self.state.env_steps,
@@ -889,7 +831,7 @@ impl<'a> Worker<'a> {
             episode_return: acc.episode_return,
             success,
             ended,
-            components: &self.component_sums,
+            components: self.component_sums.clone(),
             updates: acc.updates,
             critic_loss: stats.critic_loss.unwrap_or(f64::NAN),
             actor_loss: stats.actor_loss.unwrap_or(f64::NAN),
@@ -962,12 +904,14 @@ impl<'a> Worker<'a> {
     /// a periodic checkpoint. `false`: stopped on request (checkpoint written).
     fn after_episode(&mut self, fired: Option<Fired>) -> Result<bool, RunError> {
         if self.eval_due(&fired) && !self.evaluate()? {
-            self.emit(
-                "interrupted",
-                json!({ "episode": self.state.episodes, "during": "evaluation" }),
-            )?;
+            self.emit(Event::Interrupted {
+                episode: self.state.episodes,
+                during: InterruptedAt::Evaluation {
+                    during: Phase::Evaluation,
+                },
+            })?;
             self.state.after_episode = Some(AfterEpisode { fired });
-            self.checkpoint("interrupt", false)?;
+            self.checkpoint(CheckpointKind::Interrupt, false)?;
             return Ok(false);
         }
         match fired {
@@ -980,7 +924,7 @@ impl<'a> Worker<'a> {
                     }
                 };
                 if due {
-                    self.checkpoint("periodic", false)?;
+                    self.checkpoint(CheckpointKind::Periodic, false)?;
                 }
             }
         }
@@ -1020,10 +964,14 @@ impl<'a> Worker<'a> {
                         }
                     }
                     Err(e) => {
-                        self.emit(
-                            "env_error",
-                            json!({ "evaluation": round, "eval_episode": j, "step": acc.steps, "message": e.to_string() }),
-                        )?;
+                        self.emit(Event::EnvError {
+                            during: EnvErrorAt::Evaluation {
+                                evaluation: round,
+                                eval_episode: j,
+                            },
+                            step: acc.steps,
+                            message: e.to_string(),
+                        })?;
                         break;
                     }
                 }
@@ -1035,7 +983,7 @@ impl<'a> Worker<'a> {
                 EvalRow {
                     seed: self.seed,
                     stage: self.state.stage + 1,
-                    task: &task.name,
+                    task: task.name.clone(),
                     stage_episode: self.tracker.episodes(),
                     episode: self.state.episodes,
                     env_steps: self.state.env_steps,
@@ -1051,36 +999,30 @@ impl<'a> Worker<'a> {
         }
         self.evals_log.append(&records)?;
         self.state.evals = round;
-        self.emit(
-            "evaluation",
-            json!({
-                "evaluation": round,
-                "stage": self.state.stage + 1,
-                "stage_episode": self.tracker.episodes(),
-                "episode": self.state.episodes,
-                "episodes": n,
-                "mean_success": sum_success / n as f64,
-                "mean_return": sum_return / n as f64,
-            }),
-        )?;
+        self.emit(Event::Evaluation {
+            evaluation: round,
+            stage: self.state.stage + 1,
+            stage_episode: self.tracker.episodes(),
+            episode: self.state.episodes,
+            episodes: n,
+            mean_success: sum_success / n as f64,
+            mean_return: sum_return / n as f64,
+        })?;
         Ok(true)
     }
 
     fn end_stage(&mut self, fired: Fired) -> Result<(), RunError> {
         let k = self.state.stage;
         let task_name = self.stage().task.clone();
-        self.emit(
-            "transition",
-            json!({
-                "stage": k + 1,
-                "task": task_name,
-                "stage_episode": self.tracker.episodes(),
-                "episode": self.state.episodes,
-                "env_steps": self.state.env_steps,
-                "condition": fired,
-                "reason": fired.describe(),
-            }),
-        )?;
+        self.emit(Event::Transition {
+            stage: k + 1,
+            task: task_name.clone(),
+            stage_episode: self.tracker.episodes(),
+            episode: self.state.episodes,
+            env_steps: self.state.env_steps,
+            reason: fired.describe(),
+            condition: fired,
+        })?;
         let weights_dir = self.ctx.dir.stage_weights(self.seed, k + 1, &task_name);
         files::create_dir_all(&weights_dir)?;
         self.agent.save_weights(&weights_dir).map_err(|e| {
@@ -1093,22 +1035,15 @@ impl<'a> Worker<'a> {
             .agent
             .weights_digest()
             .map_err(agent_err("weights digest"))?;
-        let rel = weights_dir
-            .strip_prefix(self.ctx.dir.root())
-            .unwrap_or(&weights_dir)
-            .to_path_buf();
-        self.emit(
-            "stage_end",
-            json!({
-                "stage": k + 1,
-                "task": task_name,
-                "episodes": self.tracker.episodes(),
-                "episode": self.state.episodes,
-                "env_steps": self.state.env_steps,
-                "weights": rel,
-                "weights_digest": digest,
-            }),
-        )?;
+        self.emit(Event::StageEnd {
+            stage: k + 1,
+            task: task_name,
+            episodes: self.tracker.episodes(),
+            episode: self.state.episodes,
+            env_steps: self.state.env_steps,
+            weights: self.ctx.dir.relative(&weights_dir),
+            weights_digest: digest,
+        })?;
         if k + 1 == self.ctx.plan.stages.len() {
             self.state.finished = true;
             return Ok(());
@@ -1123,12 +1058,12 @@ impl<'a> Worker<'a> {
         self.state.stage = k + 1;
         self.tracker = TransitionTracker::new(&next.transition);
         self.emit_stage_start(Some(true))?;
-        self.checkpoint("stage", false)
+        self.checkpoint(CheckpointKind::Stage, false)
     }
 
     /// Write a resume checkpoint of the current state (`with_partial`: the episode in
     /// progress, whose actions are in `self.actions`).
-    fn checkpoint(&mut self, kind: &str, with_partial: bool) -> Result<(), RunError> {
+    fn checkpoint(&mut self, kind: CheckpointKind, with_partial: bool) -> Result<(), RunError> {
         self.state.stage_episodes = self.tracker.episodes();
         self.state.recent = self.tracker.recent();
         self.state.elapsed_s = self.elapsed();
@@ -1136,22 +1071,14 @@ impl<'a> Worker<'a> {
             self.state.partial = None;
         }
         let cps = self.ctx.dir.checkpoints(self.seed);
-        let rel = checkpoint::latest_dir(&cps);
-        let rel = rel
-            .strip_prefix(self.ctx.dir.root())
-            .unwrap_or(&rel)
-            .to_path_buf();
-        self.emit(
-            "checkpoint",
-            json!({
-                "kind": kind,
-                "path": rel,
-                "stage": self.state.stage + 1,
-                "episode": self.state.episodes,
-                "env_steps": self.state.env_steps,
-                "partial_steps": self.state.partial.as_ref().map(|p| p.steps),
-            }),
-        )?;
+        self.emit(Event::Checkpoint {
+            kind,
+            path: self.ctx.dir.relative(&layout::latest_dir(&cps)),
+            stage: self.state.stage + 1,
+            episode: self.state.episodes,
+            env_steps: self.state.env_steps,
+            partial_steps: self.state.partial.as_ref().map(|p| p.steps),
+        })?;
         for log in [&self.episodes_log, &self.evals_log, &self.events.log] {
             log.sync()?;
         }

@@ -1,21 +1,57 @@
-//! Where a run's files live, and whether an output directory may take this run.
+//! The run directory: every file name of a run (see `docs/running.md`), the paths built
+//! from them, and whether an output directory may take this run. `run` writes through
+//! [`RunDir`]; `report`, `sweep` and the CLI read through it.
 
 use super::error::RunError;
+use super::events;
 use super::files;
 use crate::plan::Plan;
 use serde_json::Value;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// The exact plan run (seeds included).
 pub const PLAN_JSON: &str = "plan.json";
+/// Per seed: one row per training episode.
 pub const EPISODES_CSV: &str = "episodes.csv";
+/// Per seed: one row per evaluation episode.
 pub const EVALS_CSV: &str = "evals.csv";
+/// Per seed: what happened, one JSON object per line.
 pub const EVENTS_JSONL: &str = "events.jsonl";
+/// Per seed: resume checkpoints and stage weights.
+pub const CHECKPOINTS_DIR: &str = "checkpoints";
+/// The newest resume checkpoint, in `checkpoints/`.
+pub const LATEST_CHECKPOINT: &str = "latest";
+/// The checkpoint before the newest, in `checkpoints/`.
+pub const PREVIOUS_CHECKPOINT: &str = "previous";
+/// In a resume checkpoint: the executor's position; its presence marks a complete one.
+pub const STATE_JSON: &str = "state.json";
+/// In a resume checkpoint: the learner's complete state.
+pub const AGENT_DIR: &str = "agent";
+/// In a resume checkpoint: the actions of an episode interrupted mid-way.
+pub const PARTIAL_ACTIONS: &str = "partial_actions.f32";
+/// In a stage's directory under `checkpoints/`: the policy at the end of the stage.
+pub const STAGE_WEIGHTS: &str = "weights.safetensors";
+/// Written by `kcacc report RUN_DIR`.
+pub const REPORT_DIR: &str = "report";
+/// A seed's directory is this and the seed: `seed_<s>`.
+pub const SEED_DIR_PREFIX: &str = "seed_";
 
 /// A run directory: `plan.json` and one `seed_<s>/` per seed.
 #[derive(Debug, Clone)]
 pub struct RunDir {
     root: PathBuf,
+}
+
+/// The newest checkpoint of a seed's `checkpoints/` directory.
+pub fn latest_dir(checkpoints: &Path) -> PathBuf {
+    checkpoints.join(LATEST_CHECKPOINT)
+}
+
+/// The checkpoint before the newest (kept by the rotation; resume falls back to it when
+/// `latest` is missing).
+pub fn previous_dir(checkpoints: &Path) -> PathBuf {
+    checkpoints.join(PREVIOUS_CHECKPOINT)
 }
 
 /// What [`RunDir::prepare`] found.
@@ -40,8 +76,13 @@ impl RunDir {
         self.root.join(PLAN_JSON)
     }
 
+    /// `seed_<s>`: the name of a seed's directory.
+    pub fn seed_dir_name(seed: u64) -> String {
+        format!("{SEED_DIR_PREFIX}{seed}")
+    }
+
     pub fn seed_dir(&self, seed: u64) -> PathBuf {
-        self.root.join(format!("seed_{seed}"))
+        self.root.join(Self::seed_dir_name(seed))
     }
 
     pub fn episodes(&self, seed: u64) -> PathBuf {
@@ -57,12 +98,39 @@ impl RunDir {
     }
 
     pub fn checkpoints(&self, seed: u64) -> PathBuf {
-        self.seed_dir(seed).join("checkpoints")
+        self.seed_dir(seed).join(CHECKPOINTS_DIR)
     }
 
-    /// Weights at the end of stage `stage` (1-based).
+    /// The directory of the weights at the end of stage `stage` (1-based); the file in it
+    /// is [`STAGE_WEIGHTS`].
     pub fn stage_weights(&self, seed: u64, stage: usize, task: &str) -> PathBuf {
         self.checkpoints(seed).join(format!("stage_{stage}_{task}"))
+    }
+
+    /// Where `kcacc report RUN_DIR` writes by default.
+    pub fn report_dir(&self) -> PathBuf {
+        self.root.join(REPORT_DIR)
+    }
+
+    /// `path` relative to the run directory (as events name files), or as it is.
+    pub fn relative(&self, path: &Path) -> PathBuf {
+        path.strip_prefix(&self.root).unwrap_or(path).to_path_buf()
+    }
+
+    /// Whether the directory holds a run (its `plan.json` is a file).
+    pub fn is_run(&self) -> bool {
+        self.plan_path().is_file()
+    }
+
+    /// Whether the seed has finished: the directory holds a run and the seed's complete
+    /// events end finished (see [`events::finished`]). Unreadable events: not finished.
+    pub fn seed_finished(&self, seed: u64) -> bool {
+        let path = self.events(seed);
+        self.is_run()
+            && events::complete_text(&path)
+                .ok()
+                .and_then(|text| events::parse_events(&text, &path).ok())
+                .is_some_and(|records| events::finished(&records).is_some())
     }
 
     /// Check that this directory may hold `plan`, and set it up.
@@ -123,7 +191,7 @@ impl RunDir {
     fn clear(&self, entries: &[PathBuf]) -> Result<(), RunError> {
         for p in entries {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            let ours = name == PLAN_JSON || name == "report" || name.starts_with("seed_");
+            let ours = name == PLAN_JSON || name == REPORT_DIR || name.starts_with(SEED_DIR_PREFIX);
             if !ours {
                 continue;
             }

@@ -1,62 +1,223 @@
-//! The per-seed logs: `episodes.csv`, `evals.csv` (csv crate) and `events.jsonl`.
+//! The per-seed CSV logs, `episodes.csv` and `evals.csv`: one serde row type each,
+//! [`EpisodeRow`] and [`EvalRow`], written with `csv` by field and read back by header name,
+//! so the writer (the executor) and the readers (`report`) cannot disagree on a column.
 //!
-//! Columns are documented in `docs/running.md`; `report` reads them by name. Every record is
-//! formed in memory and appended with one write (see [`AppendLog`]).
+//! Columns are documented in `docs/running.md`; the header is the row type's field names
+//! (`episodes.csv` puts the plan's `r_<component>` columns where [`EpisodeRow::components`]
+//! is). Every record is formed in memory and appended with one write (see [`AppendLog`]).
+//!
+//! [`AppendLog`]: super::files::AppendLog
 
 use super::error::RunError;
-use super::files::AppendLog;
-use serde_json::{json, Map, Value};
-use std::time::{SystemTime, UNIX_EPOCH};
+use super::events::{complete_text, LogError};
+use serde::de::{self, DeserializeOwned, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+use std::path::{Path, PathBuf};
 
-/// Columns of `episodes.csv` before the per-component ones.
-pub const EPISODE_COLUMNS: [&str; 10] = [
-    "seed",
-    "stage",
-    "task",
-    "stage_episode",
-    "episode",
-    "env_steps",
-    "steps",
-    "return",
-    "success",
-    "ended",
-];
-/// Columns after the per-component ones; the last five are timings (excluded when comparing
-/// two runs for equality).
-pub const EPISODE_TAIL: [&str; 9] = [
-    "updates",
-    "critic_loss",
-    "actor_loss",
-    "alpha",
-    "env_s",
-    "act_s",
-    "learn_s",
-    "wall_s",
-    "elapsed_s",
-];
+/// The timing columns of `episodes.csv` (left out when comparing two runs for equality).
 pub const EPISODE_TIMING_COLUMNS: [&str; 5] = ["env_s", "act_s", "learn_s", "wall_s", "elapsed_s"];
-
-pub const EVAL_COLUMNS: [&str; 12] = [
-    "seed",
-    "stage",
-    "task",
-    "stage_episode",
-    "episode",
-    "env_steps",
-    "eval",
-    "eval_episode",
-    "steps",
-    "return",
-    "success",
-    "wall_s",
-];
 
 /// The per-component column of `name` (its episode sum of weighted, scaled reward).
 pub fn component_column(name: &str) -> String {
     format!("r_{name}")
 }
 
-fn csv_line(fields: &[String]) -> Result<Vec<u8>, RunError> {
+/// How a training episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ended {
+    TimeLimit,
+    Terminal,
+    EnvError,
+}
+
+/// One training episode's row of `episodes.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRow {
+    pub seed: u64,
+    /// 1-based.
+    pub stage: usize,
+    pub task: String,
+    pub stage_episode: u32,
+    /// Over all stages.
+    pub episode: u64,
+    /// Environment steps of the seed (all stages) after this episode.
+    pub env_steps: u64,
+    /// Environment steps of this episode.
+    pub steps: u32,
+    #[serde(rename = "return", with = "num")]
+    pub episode_return: f64,
+    #[serde(with = "num")]
+    pub success: f64,
+    pub ended: Ended,
+    /// Episode sums, in basis order: the `r_<component>` columns, which take this field's
+    /// place in the header (read back by [`read_episodes`] from those columns).
+    #[serde(default, serialize_with = "num_seq")]
+    pub components: Vec<f64>,
+    pub updates: u64,
+    /// After the episode's last update; NaN (an empty field) before the first.
+    #[serde(with = "num")]
+    pub critic_loss: f64,
+    #[serde(with = "num")]
+    pub actor_loss: f64,
+    #[serde(with = "num")]
+    pub alpha: f64,
+    #[serde(with = "secs")]
+    pub env_s: f64,
+    #[serde(with = "secs")]
+    pub act_s: f64,
+    #[serde(with = "secs")]
+    pub learn_s: f64,
+    /// Seconds of this episode.
+    #[serde(with = "secs")]
+    pub wall_s: f64,
+    /// Seconds since the seed started, over all sessions.
+    #[serde(with = "secs")]
+    pub elapsed_s: f64,
+}
+
+/// One evaluation episode's row of `evals.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalRow {
+    pub seed: u64,
+    pub stage: usize,
+    pub task: String,
+    /// The training episode (of the stage, and over all stages) after which it ran.
+    pub stage_episode: u32,
+    pub episode: u64,
+    /// Training environment steps of the seed (all stages) when the evaluation ran.
+    pub env_steps: u64,
+    /// Which evaluation round (1-based).
+    pub eval: u32,
+    pub eval_episode: u32,
+    pub steps: u32,
+    #[serde(rename = "return", with = "num")]
+    pub episode_return: f64,
+    #[serde(with = "num")]
+    pub success: f64,
+    #[serde(with = "secs")]
+    pub wall_s: f64,
+}
+
+/// The placeholder field of [`EpisodeRow`] that the `r_<component>` columns replace.
+const COMPONENTS_FIELD: &str = "components";
+
+/// Numbers: shortest round-trip text (`-3`, `0.30000000000000004`); empty for "not
+/// available" (NaN), and read back so.
+mod num {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_nan() {
+            s.serialize_str("")
+        } else {
+            s.collect_str(x)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        d.deserialize_str(NumVisitor)
+    }
+}
+
+/// Seconds with millisecond resolution (timings need no more, and stay short).
+mod secs {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(&format_args!("{x:.3}"))
+    }
+
+    pub use super::num::deserialize;
+}
+
+fn num_seq<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(xs.len()))?;
+    for x in xs {
+        seq.serialize_element(&NumField(*x))?;
+    }
+    seq.end()
+}
+
+struct NumField(f64);
+
+impl Serialize for NumField {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        num::serialize(&self.0, s)
+    }
+}
+
+struct NumVisitor;
+
+impl Visitor<'_> for NumVisitor {
+    type Value = f64;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number or an empty field")
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
+        parse_num(v).map_err(E::custom)
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+        Ok(v)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+}
+
+fn parse_num(field: &str) -> Result<f64, String> {
+    if field.is_empty() {
+        Ok(f64::NAN)
+    } else {
+        field
+            .parse()
+            .map_err(|_| format!("`{field}` is not a number"))
+    }
+}
+
+/// The field names a derived `Deserialize` asks for, in declaration order (renames applied).
+fn field_names<T: DeserializeOwned>() -> &'static [&'static str] {
+    struct Names(&'static [&'static str]);
+    impl<'de> Deserializer<'de> for &mut Names {
+        type Error = de::value::Error;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
+            Err(de::Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            self.0 = fields;
+            Err(de::Error::custom("only the names were wanted"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map enum
+            identifier ignored_any
+        }
+    }
+    let mut names = Names(&[]);
+    let _ = T::deserialize(&mut names);
+    names.0
+}
+
+fn csv_line<I, F>(fields: I) -> Result<Vec<u8>, RunError>
+where
+    I: IntoIterator<Item = F>,
+    F: AsRef<[u8]>,
+{
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)
         .from_writer(Vec::new());
@@ -66,160 +227,187 @@ fn csv_line(fields: &[String]) -> Result<Vec<u8>, RunError> {
         .map_err(|e| RunError::Plan(format!("csv: {}", e.error())))
 }
 
+fn serialize_line<T: Serialize>(row: &T) -> Result<Vec<u8>, RunError> {
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.serialize(row)
+        .map_err(|e| RunError::Plan(format!("csv: {e}")))?;
+    w.into_inner()
+        .map_err(|e| RunError::Plan(format!("csv: {}", e.error())))
+}
+
+/// The columns of `episodes.csv` for a plan of this basis.
+pub fn episode_columns(basis: &[String]) -> Vec<String> {
+    let mut cols = Vec::new();
+    for &name in field_names::<EpisodeRow>() {
+        if name == COMPONENTS_FIELD {
+            cols.extend(basis.iter().map(|n| component_column(n)));
+        } else {
+            cols.push(name.to_string());
+        }
+    }
+    cols
+}
+
+/// The columns of `evals.csv`.
+pub fn eval_columns() -> Vec<String> {
+    field_names::<EvalRow>()
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
 pub fn episodes_header(basis: &[String]) -> Result<Vec<u8>, RunError> {
-    let mut cols: Vec<String> = EPISODE_COLUMNS.iter().map(|s| s.to_string()).collect();
-    cols.extend(basis.iter().map(|n| component_column(n)));
-    cols.extend(EPISODE_TAIL.iter().map(|s| s.to_string()));
-    csv_line(&cols)
+    csv_line(episode_columns(basis))
 }
 
 pub fn evals_header() -> Result<Vec<u8>, RunError> {
-    csv_line(
-        &EVAL_COLUMNS
-            .iter()
-            .map(|s| s.to_string())
-            .collect::<Vec<_>>(),
-    )
+    csv_line(eval_columns())
 }
 
-/// A number as a CSV field: shortest round-trip text; empty for "not available" (NaN).
-pub fn num(x: f64) -> String {
-    if x.is_nan() {
-        String::new()
-    } else {
-        format!("{x}")
-    }
-}
-
-/// Seconds with millisecond resolution (timings need no more, and stay short).
-fn secs(x: f64) -> String {
-    format!("{x:.3}")
-}
-
-/// One training episode's row.
-pub struct EpisodeRow<'a> {
-    pub seed: u64,
-    /// 1-based.
-    pub stage: usize,
-    pub task: &'a str,
-    pub stage_episode: u32,
-    pub episode: u64,
-    pub env_steps: u64,
-    pub steps: u32,
-    pub episode_return: f64,
-    pub success: f64,
-    pub ended: &'a str,
-    /// Episode sums, in basis order.
-    pub components: &'a [f64],
-    pub updates: u64,
-    pub critic_loss: f64,
-    pub actor_loss: f64,
-    pub alpha: f64,
-    pub env_s: f64,
-    pub act_s: f64,
-    pub learn_s: f64,
-    pub wall_s: f64,
-    pub elapsed_s: f64,
-}
-
-impl EpisodeRow<'_> {
+impl EpisodeRow {
+    /// The row as one CSV line.
     pub fn record(&self) -> Result<Vec<u8>, RunError> {
-        let mut f = vec![
-            self.seed.to_string(),
-            self.stage.to_string(),
-            self.task.to_string(),
-            self.stage_episode.to_string(),
-            self.episode.to_string(),
-            self.env_steps.to_string(),
-            self.steps.to_string(),
-            num(self.episode_return),
-            num(self.success),
-            self.ended.to_string(),
-        ];
-        f.extend(self.components.iter().map(|&c| num(c)));
-        f.extend([
-            self.updates.to_string(),
-            num(self.critic_loss),
-            num(self.actor_loss),
-            num(self.alpha),
-            secs(self.env_s),
-            secs(self.act_s),
-            secs(self.learn_s),
-            secs(self.wall_s),
-            secs(self.elapsed_s),
-        ]);
-        csv_line(&f)
+        serialize_line(self)
     }
 }
 
-/// One evaluation episode's row.
-pub struct EvalRow<'a> {
-    pub seed: u64,
-    pub stage: usize,
-    pub task: &'a str,
-    pub stage_episode: u32,
-    pub episode: u64,
-    pub env_steps: u64,
-    /// Which evaluation round (1-based).
-    pub eval: u32,
-    pub eval_episode: u32,
-    pub steps: u32,
-    pub episode_return: f64,
-    pub success: f64,
-    pub wall_s: f64,
-}
-
-impl EvalRow<'_> {
+impl EvalRow {
+    /// The row as one CSV line.
     pub fn record(&self) -> Result<Vec<u8>, RunError> {
-        csv_line(&[
-            self.seed.to_string(),
-            self.stage.to_string(),
-            self.task.to_string(),
-            self.stage_episode.to_string(),
-            self.episode.to_string(),
-            self.env_steps.to_string(),
-            self.eval.to_string(),
-            self.eval_episode.to_string(),
-            self.steps.to_string(),
-            num(self.episode_return),
-            num(self.success),
-            secs(self.wall_s),
-        ])
+        serialize_line(self)
     }
 }
 
-/// `events.jsonl`: one JSON object per line, `{"event": kind, "seed", "time", "elapsed_s", ...}`.
-pub struct Events {
-    pub log: AppendLog,
-    seed: u64,
+/// Why a log could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum LogReadError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Bad(#[from] LogError),
 }
 
-impl Events {
-    pub fn new(log: AppendLog, seed: u64) -> Events {
-        Events { log, seed }
-    }
+/// `episodes.csv` read back: the basis its `r_<component>` columns name, and its rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeLog {
+    pub basis: Vec<String>,
+    pub rows: Vec<EpisodeRow>,
+}
 
-    /// Append one event; `fields` must be a JSON object.
-    pub fn emit(&mut self, kind: &str, elapsed_s: f64, fields: Value) -> Result<(), RunError> {
-        let mut obj = Map::new();
-        obj.insert("event".into(), json!(kind));
-        obj.insert("seed".into(), json!(self.seed));
-        let time = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map(|d| d.as_secs_f64())
-            .unwrap_or(0.0);
-        obj.insert("time".into(), json!((time * 1000.0).round() / 1000.0));
-        obj.insert(
-            "elapsed_s".into(),
-            json!((elapsed_s * 1000.0).round() / 1000.0),
-        );
-        if let Value::Object(extra) = fields {
-            obj.extend(extra);
+/// Read `episodes.csv` by header name (complete lines only: a run in progress, or one
+/// torn by a crash, reads fine).
+pub fn read_episodes(path: &Path) -> Result<EpisodeLog, LogReadError> {
+    let mut basis_cols = Vec::new();
+    let mut basis = Vec::new();
+    let rows = read_csv(path, &[COMPONENTS_FIELD], |headers| {
+        for (i, h) in headers.iter().enumerate() {
+            if let Some(name) = h.strip_prefix("r_") {
+                basis_cols.push(i);
+                basis.push(name.to_string());
+            }
         }
-        let mut line =
-            serde_json::to_vec(&Value::Object(obj)).map_err(|e| RunError::Plan(e.to_string()))?;
-        line.push(b'\n');
-        self.log.append(&line)
+    })?;
+    let rows = rows
+        .into_iter()
+        .map(
+            |(line, rec, mut row): (u64, csv::StringRecord, EpisodeRow)| {
+                row.components = basis_cols
+                    .iter()
+                    .zip(&basis)
+                    .map(|(&i, name)| {
+                        parse_num(rec.get(i).unwrap_or("")).map_err(|m| LogError {
+                            path: path.to_path_buf(),
+                            line,
+                            message: format!("column `{}`: {m}", component_column(name)),
+                        })
+                    })
+                    .collect::<Result<_, _>>()?;
+                Ok(row)
+            },
+        )
+        .collect::<Result<_, LogError>>()?;
+    Ok(EpisodeLog { basis, rows })
+}
+
+/// Read `evals.csv` by header name (complete lines only).
+pub fn read_evals(path: &Path) -> Result<Vec<EvalRow>, LogReadError> {
+    Ok(read_csv(path, &[], |_| {})?
+        .into_iter()
+        .map(|(_, _, row)| row)
+        .collect())
+}
+
+type Rows<T> = Vec<(u64, csv::StringRecord, T)>;
+
+/// Rows of `T` by header name, each with its line and raw record. Every field of `T` but
+/// `not_columns` must have a column.
+fn read_csv<T: DeserializeOwned>(
+    path: &Path,
+    not_columns: &[&str],
+    on_headers: impl FnOnce(&csv::StringRecord),
+) -> Result<Rows<T>, LogReadError> {
+    let text = complete_text(path).map_err(|source| LogReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |line: u64, message: String| LogError {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let headers = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
+    if let Some(missing) = field_names::<T>()
+        .iter()
+        .find(|f| !not_columns.contains(*f) && !headers.iter().any(|h| h == **f))
+    {
+        return Err(bad(1, format!("no column `{missing}`")).into());
+    }
+    on_headers(&headers);
+    let mut rows = Vec::new();
+    for (i, rec) in reader.records().enumerate() {
+        let line = i as u64 + 2;
+        let rec = rec.map_err(|e| bad(line, e.to_string()))?;
+        let row: T = rec
+            .deserialize(Some(&headers))
+            .map_err(|e| bad(line, field_message(&e, &headers, &rec)))?;
+        rows.push((line, rec, row));
+    }
+    Ok(rows)
+}
+
+/// A deserialisation error as "column `name`: what is wrong with its field".
+fn field_message(e: &csv::Error, headers: &csv::StringRecord, rec: &csv::StringRecord) -> String {
+    let csv::ErrorKind::Deserialize { err, .. } = e.kind() else {
+        return e.to_string();
+    };
+    // csv leaves out the field of some errors (an unknown `ended` word): find the one
+    // field holding the value the message quotes.
+    let quoted = || {
+        let m = err.kind().to_string();
+        let v = m.split('`').nth(1)?.to_string();
+        let mut hits = rec.iter().enumerate().filter(|(_, f)| *f == v);
+        match (hits.next(), hits.next()) {
+            (Some((i, _)), None) => Some(i),
+            _ => None,
+        }
+    };
+    let Some(i) = err.field().map(|f| f as usize).or_else(quoted) else {
+        return err.kind().to_string();
+    };
+    let name = headers.get(i).unwrap_or("?");
+    let field = rec.get(i).unwrap_or("");
+    match err.kind() {
+        csv::DeserializeErrorKind::ParseInt(_) | csv::DeserializeErrorKind::ParseFloat(_) => {
+            format!("column `{name}`: `{field}` is not a number")
+        }
+        csv::DeserializeErrorKind::Message(m) => format!("column `{name}`: {m}"),
+        other => format!("column `{name}`: `{field}`: {other}"),
     }
 }
 
@@ -227,21 +415,19 @@ impl Events {
 mod tests {
     use super::*;
 
-    #[test]
-    fn rows_quote_what_needs_it_and_keep_exact_numbers() {
-        let comps = [0.1 + 0.2, -3.0];
-        let row = EpisodeRow {
+    fn episode(task: &str, components: Vec<f64>) -> EpisodeRow {
+        EpisodeRow {
             seed: 1,
             stage: 2,
-            task: "pick,lift",
+            task: task.into(),
             stage_episode: 3,
             episode: 10,
             env_steps: 400,
             steps: 40,
             episode_return: 1.5,
             success: 0.25,
-            ended: "time_limit",
-            components: &comps,
+            ended: Ended::TimeLimit,
+            components,
             updates: 0,
             critic_loss: f64::NAN,
             actor_loss: f64::NAN,
@@ -251,7 +437,12 @@ mod tests {
             learn_s: 0.0,
             wall_s: 0.02,
             elapsed_s: 1.0,
-        };
+        }
+    }
+
+    #[test]
+    fn rows_quote_what_needs_it_and_keep_exact_numbers() {
+        let row = episode("pick,lift", vec![0.1 + 0.2, -3.0]);
         let line = String::from_utf8(row.record().unwrap()).unwrap();
         assert_eq!(
             line,
@@ -259,10 +450,103 @@ mod tests {
         );
         let header =
             String::from_utf8(episodes_header(&["end".into(), "goal2".into()]).unwrap()).unwrap();
-        assert!(header.starts_with("seed,stage,task,stage_episode,episode,env_steps,steps,return,success,ended,r_end,r_goal2,updates"));
         assert_eq!(
-            header.trim_end().split(',').count(),
-            line.trim_end().split(',').count() - 1
+            header,
+            "seed,stage,task,stage_episode,episode,env_steps,steps,return,success,ended,\
+             r_end,r_goal2,updates,critic_loss,actor_loss,alpha,env_s,act_s,learn_s,wall_s,elapsed_s\n"
         );
+        for t in EPISODE_TIMING_COLUMNS {
+            assert!(header.contains(&format!(",{t}")), "{t}");
+        }
+        assert_eq!(
+            String::from_utf8(evals_header().unwrap()).unwrap(),
+            "seed,stage,task,stage_episode,episode,env_steps,eval,eval_episode,steps,return,success,wall_s\n"
+        );
+    }
+
+    #[test]
+    fn rows_read_back_by_name_equal_what_was_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let basis = vec!["end".to_string(), "goal2".to_string()];
+        let p = dir.path().join("episodes.csv");
+        let mut a = episode("pick,lift", vec![0.1 + 0.2, -3.0]);
+        a.critic_loss = 0.5;
+        a.env_s = 0.012;
+        let mut b = episode("stack", vec![f64::NAN, 1e-300]);
+        b.ended = Ended::EnvError;
+        b.env_s = 0.012;
+        let mut text = episodes_header(&basis).unwrap();
+        text.extend(a.record().unwrap());
+        text.extend(b.record().unwrap());
+        text.extend(b"1,2,torn"); // a crash mid-write
+        std::fs::write(&p, &text).unwrap();
+        let log = read_episodes(&p).unwrap();
+        assert_eq!(log.basis, basis);
+        assert_eq!(log.rows.len(), 2);
+        assert_eq!(format!("{:?}", log.rows[0]), format!("{a:?}"));
+        assert_eq!(format!("{:?}", log.rows[1]), format!("{b:?}")); // NaN != NaN
+
+        let e = dir.path().join("evals.csv");
+        let row = EvalRow {
+            seed: 0,
+            stage: 1,
+            task: "reach".into(),
+            stage_episode: 2,
+            episode: 2,
+            env_steps: 10,
+            eval: 1,
+            eval_episode: 0,
+            steps: 5,
+            episode_return: -0.5,
+            success: 1.0,
+            wall_s: 0.125,
+        };
+        let mut text = evals_header().unwrap();
+        text.extend(row.record().unwrap());
+        std::fs::write(&e, text).unwrap();
+        assert_eq!(read_evals(&e).unwrap(), vec![row]);
+    }
+
+    #[test]
+    fn columns_are_found_by_name_in_any_order_and_bad_fields_are_located() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("evals.csv");
+        std::fs::write(
+            &p,
+            "wall_s,success,return,steps,eval_episode,eval,env_steps,episode,stage_episode,task,stage,seed,extra\n\
+             0.1,1,2,3,0,1,9,4,4,reach,1,7,x\n\
+             0.1,1,2,3,0,1,9,4,four,reach,1,7,x\n",
+        )
+        .unwrap();
+        let err = read_evals(&p).unwrap_err().to_string();
+        assert!(err.contains("evals.csv, line 3"), "{err}");
+        assert!(
+            err.contains("column `stage_episode`: `four` is not a number"),
+            "{err}"
+        );
+        std::fs::write(&p, "seed,stage\n1,2\n").unwrap();
+        let err = read_evals(&p).unwrap_err().to_string();
+        assert!(err.contains("line 1: no column `task`"), "{err}");
+        let ep = dir.path().join("episodes.csv");
+        let mut text = episodes_header(&["a".into()]).unwrap();
+        text.extend(
+            String::from_utf8(episode("t", vec![1.0]).record().unwrap())
+                .unwrap()
+                .replace("time_limit,1,", "time_limit,one,")
+                .bytes(),
+        );
+        std::fs::write(&ep, &text).unwrap();
+        let err = read_episodes(&ep).unwrap_err().to_string();
+        assert!(
+            err.contains("line 2: column `r_a`: `one` is not a number"),
+            "{err}"
+        );
+        let text = String::from_utf8(text)
+            .unwrap()
+            .replace("time_limit", "bored");
+        std::fs::write(&ep, text).unwrap();
+        let err = read_episodes(&ep).unwrap_err().to_string();
+        assert!(err.contains("column `ended`"), "{err}");
+        assert!(err.contains("bored"), "{err}");
     }
 }

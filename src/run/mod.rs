@@ -17,11 +17,16 @@
 //! RUN_DIR/seed_<s>/checkpoints/latest/  everything needed to resume
 //! RUN_DIR/seed_<s>/checkpoints/stage_<k>_<task>/weights.safetensors  weights at stage end
 //! ```
+//!
+//! The typed contracts of that directory, shared with `report` and `sweep`: [`RunDir`] (every
+//! file name and path), [`EpisodeRow`] / [`EvalRow`] (the CSV rows, by header name) and
+//! [`Event`] / [`Record`] (the lines of `events.jsonl`).
 
 mod agent;
 pub mod backends;
 mod checkpoint;
 mod error;
+mod events;
 pub mod executor;
 mod files;
 mod layout;
@@ -34,11 +39,21 @@ pub mod task_env;
 mod transition;
 
 pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};
-pub use checkpoint::{latest_dir, previous_dir, STATE_JSON};
 pub use error::RunError;
+pub use events::{
+    complete_text, finished, parse_events, CheckpointKind, EntCoefLog, EnvErrorAt, Event,
+    InterruptedAt, LearnerConfig, LogError, Phase, Record, FINISHED_KIND,
+};
 pub use executor::{run, CheckpointEvery, RunOptions, RunSummary, SeedOutcome, StopAt};
-pub use layout::{RunDir, EPISODES_CSV, EVALS_CSV, EVENTS_JSONL, PLAN_JSON};
-pub use logs::{component_column, EPISODE_TIMING_COLUMNS};
+pub use layout::{
+    latest_dir, previous_dir, RunDir, AGENT_DIR, CHECKPOINTS_DIR, EPISODES_CSV, EVALS_CSV,
+    EVENTS_JSONL, LATEST_CHECKPOINT, PARTIAL_ACTIONS, PLAN_JSON, PREVIOUS_CHECKPOINT, REPORT_DIR,
+    SEED_DIR_PREFIX, STAGE_WEIGHTS, STATE_JSON,
+};
+pub use logs::{
+    component_column, episode_columns, episodes_header, eval_columns, evals_header, read_episodes,
+    read_evals, Ended, EpisodeLog, EpisodeRow, EvalRow, LogReadError, EPISODE_TIMING_COLUMNS,
+};
 pub use params::sac_config;
 pub use progress::Progress;
 pub use seeds::{episode_seed, eval_seed};

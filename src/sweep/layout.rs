@@ -20,6 +20,7 @@ use super::expand::{AxisSummary, Expansion, Job};
 use super::id::JobId;
 use super::spec::Setting;
 use crate::plan::{Plan, Source};
+use crate::run::RunDir;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::fs;
@@ -218,13 +219,14 @@ impl SweepDir {
                 .filter(|j| point.jobs.contains(&j.id))
                 .map(|j| j.seed)
                 .collect();
-            write_if_changed(&dir.join("plan.json"), plan_json(&plan).as_bytes())?;
+            let run = RunDir::new(&dir);
+            write_if_changed(&run.plan_path(), plan_json(&plan).as_bytes())?;
             for job in m.jobs.iter().filter(|j| point.jobs.contains(&j.id)) {
-                let link = dir.join(format!("seed_{}", job.seed));
+                let link = run.seed_dir(job.seed);
                 // From points/<values>/ back to jobs/<id>/seed_<s>.
                 let target = PathBuf::from("../..")
                     .join(&job.dir)
-                    .join(format!("seed_{}", job.seed));
+                    .join(RunDir::seed_dir_name(job.seed));
                 link_to(&link, &target)?;
             }
         }
@@ -402,7 +404,5 @@ pub fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), LayoutError> {
     if let Some(dir) = path.parent() {
         fs::create_dir_all(dir).map_err(|e| io_err("create", dir, e))?;
     }
-    let tmp = path.with_extension("tmp~");
-    fs::write(&tmp, bytes).map_err(|e| io_err("write", &tmp, e))?;
-    fs::rename(&tmp, path).map_err(|e| io_err("write", path, e))
+    crate::atomic::write(path, bytes).map_err(|e| io_err("write", path, e))
 }

@@ -101,7 +101,7 @@ pub fn run_local(
                 } else {
                     on_event(Event::Started {
                         job,
-                        resuming: job.dir.join("plan.json").exists(),
+                        resuming: crate::run::RunDir::new(&job.dir).plan_path().exists(),
                     });
                     match runner.run(job) {
                         Ok(()) if runner.is_complete(job) => JobOutcome::Completed,

@@ -109,18 +109,7 @@ impl JobRunner for ProcessRunner {
 
 /// Whether a run directory holds a finished run of `seed`: its `plan.json` is there and the
 /// seed's `events.jsonl` records `finished` (the run's last event, written once every stage
-/// has run).
+/// has run); see [`crate::run::RunDir::seed_finished`].
 pub fn run_finished(dir: &Path, seed: u64) -> bool {
-    let run = crate::run::RunDir::new(dir);
-    if !run.plan_path().is_file() {
-        return false;
-    }
-    let Ok(text) = fs::read_to_string(run.events(seed)) else {
-        return false;
-    };
-    text.lines().rev().any(|line| {
-        serde_json::from_str::<serde_json::Value>(line)
-            .ok()
-            .is_some_and(|v| v.get("event").and_then(|e| e.as_str()) == Some("finished"))
-    })
+    crate::run::RunDir::new(dir).seed_finished(seed)
 }

@@ -9,6 +9,7 @@
 use super::layout::{
     write_if_changed, LayoutError, Manifest, SweepDir, JOBS_TSV, LOGS_DIR, POINTS_TSV, REPORT_DIR,
 };
+use crate::run::{EPISODES_CSV, EVENTS_JSONL, FINISHED_KIND, SEED_DIR_PREFIX};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -310,16 +311,19 @@ pub fn collect_script(cx: &ScriptContext<'_>) -> String {
     s.push_str("unfinished=()\n");
     s.push_str("while IFS=$'\\t' read -r index id seed plan dir; do\n");
     s.push_str("    [ \"$index\" = index ] && continue\n");
-    s.push_str("    grep -q '\"event\":\"finished\"' \"$dir/seed_$seed/events.jsonl\" 2>/dev/null || unfinished+=(\"#$index($id)\")\n");
+    // A finished seed's events.jsonl has this line (`run::FINISHED_KIND`, written compactly).
+    s.push_str(&format!(
+        "    grep -q '\"event\":\"{FINISHED_KIND}\"' \"$dir/{SEED_DIR_PREFIX}$seed/{EVENTS_JSONL}\" 2>/dev/null || unfinished+=(\"#$index($id)\")\n"
+    ));
     s.push_str(&format!("done <{JOBS_TSV}\n"));
     s.push_str("if [ ${#unfinished[@]} -gt 0 ]; then\n");
     s.push_str("    echo \"kcac sweep: ${#unfinished[@]} job(s) have not finished: ${unfinished[*]}\" >&2\nfi\n");
     s.push_str("points=()\n");
     s.push_str("while IFS=$'\\t' read -r index dir jobs; do\n");
     s.push_str("    [ \"$index\" = index ] && continue\n");
-    s.push_str(
-        "    if compgen -G \"$dir/seed_*/episodes.csv\" >/dev/null; then points+=(\"$dir\"); fi\n",
-    );
+    s.push_str(&format!(
+        "    if compgen -G \"$dir/{SEED_DIR_PREFIX}*/{EPISODES_CSV}\" >/dev/null; then points+=(\"$dir\"); fi\n",
+    ));
     s.push_str(&format!("done <{POINTS_TSV}\n"));
     s.push_str("if [ ${#points[@]} -eq 0 ]; then\n");
     s.push_str("    echo \"kcac sweep: no job has results yet\" >&2\n    exit 1\nfi\n");

@@ -151,6 +151,29 @@ pub fn three_stage_plan(steps: u32) -> Plan {
     }
 }
 
+/// `plan` as the executor takes it (it must be consistent).
+pub fn runnable(plan: &Plan) -> RunnablePlan {
+    RunnablePlan::new(plan.clone()).unwrap_or_else(|e| panic!("the test plan is not runnable: {e}"))
+}
+
+/// Give stage `stage` of `plan` another transition, with `max_episodes` and `max_steps` to
+/// match (as the compiler writes them).
+pub fn set_transition(plan: &mut Plan, stage: usize, transition: Transition) {
+    let steps = plan
+        .tasks
+        .iter()
+        .find(|t| t.name == plan.stages[stage].task)
+        .map(|t| t.episode_steps)
+        .expect("the stage's task");
+    let s = &mut plan.stages[stage];
+    s.max_episodes = match &transition {
+        Transition::Episodes { episodes } => *episodes,
+        Transition::Metric { at_most, .. } => *at_most,
+    };
+    s.max_steps = u64::from(s.max_episodes) * u64::from(steps);
+    s.transition = transition;
+}
+
 /// A point on a line that must reach a goal drawn from the reset seed.
 pub struct FakeEnv {
     pub task: String,
