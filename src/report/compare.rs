@@ -287,8 +287,7 @@ pub fn write_csv(
     };
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)
-        .from_path(path)
-        .map_err(|e| io(e.into()))?;
+        .from_writer(Vec::new());
     let mut header: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
     // Every run has the report's budgets.
     if let Some((_, _, _, l)) = arms.first() {
@@ -328,7 +327,8 @@ pub fn write_csv(
         }
         w.serialize(&row).map_err(|e| io(e.into()))?;
     }
-    w.flush().map_err(io)
+    let bytes = w.into_inner().map_err(|e| io(e.into_error()))?;
+    crate::atomic::write(path, &bytes).map_err(io)
 }
 
 #[cfg(test)]

@@ -506,7 +506,7 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         runs.into_iter().zip(summaries.iter().cloned()).collect();
     let markdown = table::markdown(&pairs, &arms, &claims, &learn, &plot_names);
     let md_path = opts.out.join("summary.md");
-    std::fs::write(&md_path, &markdown).map_err(|source| ReportError::Io {
+    crate::atomic::write(&md_path, markdown.as_bytes()).map_err(|source| ReportError::Io {
         path: md_path.clone(),
         source,
     })?;
