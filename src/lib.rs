@@ -5,12 +5,14 @@
 //! (similarity, M, G) → `plan` (the serde IR, the only thing the runner reads) →
 //! `run` (simulator + SAC + stage executor) → `report`.
 //! `reward` is the expression IR shared by the plan and the runner; `env` is the narrow
-//! environment interface that the simulator and the reference environments implement.
+//! environment interface that the simulator and the reference environments implement;
+//! `atomic` is the one crash-safe whole-file write every module uses.
 //! Nothing here prints or renders diagnostics; the CLI (`src/main.rs`, `src/cli/`) does
 //! (enforced below; `run`'s progress and signal layer is the one exception).
 #![warn(clippy::print_stdout, clippy::print_stderr)]
 
 pub mod analysis;
+pub mod atomic;
 pub mod check;
 pub mod env;
 pub mod num;

@@ -11,12 +11,13 @@ const LAYERS: &[(&str, &[&str])] = &[
     // Leaves: shared words and runtime pieces that know nothing of the pipeline.
     ("num", &[]),
     ("text", &[]),
+    ("atomic", &[]),
     ("env", &[]),
     ("vocab", &["num"]),
     ("syntax", &["num"]),
     ("reward", &["num"]),
     ("sim", &["env", "num", "reward"]),
-    ("rl", &["env", "num"]),
+    ("rl", &["env", "num", "atomic"]),
     // The pipeline.
     ("check", &["num", "vocab", "syntax", "reward", "sim"]),
     ("analysis", &["num", "vocab", "reward", "check"]),
@@ -28,19 +29,23 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     (
         "run",
-        &["num", "vocab", "env", "reward", "sim", "rl", "plan"],
+        &[
+            "num", "vocab", "atomic", "env", "reward", "sim", "rl", "plan",
+        ],
     ),
-    ("report", &["num", "vocab", "text", "plan", "run"]),
+    ("report", &["num", "vocab", "text", "atomic", "plan", "run"]),
     // On top.
     // Drawing episodes (pure: poses → frames → GIF/PNG), and the report's episodes section.
     (
         "render",
-        &["num", "vocab", "env", "sim", "plan", "run", "report"],
+        &[
+            "num", "vocab", "atomic", "env", "sim", "plan", "run", "report",
+        ],
     ),
     (
         "sweep",
         &[
-            "num", "vocab", "text", "check", "analysis", "plan", "run", "report",
+            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report",
         ],
     ),
 ];

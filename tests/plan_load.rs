@@ -7,7 +7,6 @@ use serde_json::{json, Value};
 use std::path::Path;
 
 fn compiled() -> String {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     golden_support::assert_in_crate_root();
     let p = plan::compile_file(Path::new("tests/golden/cases/mixed.kcac"), Some("mixed"))
         .expect("the case compiles");

@@ -2,7 +2,7 @@
 //! directory; Ctrl-C checkpoints and stops, `--resume` continues.
 
 use super::{Exit, Failure, Outcome};
-use kcac::plan::Plan;
+use kcac::plan::{Plan, RunnablePlan};
 use kcac::run::backends::{self, SacAgent};
 use kcac::run::{
     self, Agent, AgentError, CheckpointEvery, Progress, RunOptions, SeedOutcome, StopAt, StopFlag,
@@ -148,6 +148,7 @@ pub fn run(args: Args) -> Outcome {
             out.display()
         );
     }
+    let plan = RunnablePlan::new(plan).map_err(|e| Failure::findings(run::RunError::from(e)))?;
     let summary = run::run(&plan, &agents, &backends::task_env, &opts).map_err(|e| {
         let code = match e {
             run::RunError::EnvSetup { .. } | run::RunError::Plan(_) => Exit::Findings,

@@ -133,7 +133,7 @@ pub struct Report {
 /// The default report directory: `RUN_DIR/report` for one run, `./report` for several.
 pub fn default_out(dirs: &[PathBuf]) -> PathBuf {
     match dirs {
-        [one] => one.join("report"),
+        [one] => crate::run::RunDir::new(one).report_dir(),
         _ => PathBuf::from("report"),
     }
 }
@@ -506,7 +506,7 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         runs.into_iter().zip(summaries.iter().cloned()).collect();
     let markdown = table::markdown(&pairs, &arms, &claims, &learn, &plot_names);
     let md_path = opts.out.join("summary.md");
-    std::fs::write(&md_path, &markdown).map_err(|source| ReportError::Io {
+    crate::atomic::write(&md_path, markdown.as_bytes()).map_err(|source| ReportError::Io {
         path: md_path.clone(),
         source,
     })?;
