@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod check;
 pub mod env;
+pub mod fit;
 pub mod num;
 pub mod plan;
 pub mod report;

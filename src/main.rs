@@ -37,6 +37,8 @@ enum Command {
     Report(cli::report::Args),
     /// Expand, run or submit a sweep of curricula.
     Sweep(cli::sweep::Args),
+    /// Rules (the paper's M) from experiments: `kcacc rules fit SWEEP_DIR...`.
+    Rules(cli::rules::Args),
 }
 
 fn main() -> ExitCode {
@@ -58,5 +60,6 @@ fn main() -> ExitCode {
         Command::Run(a) => cli::run::run(a),
         Command::Report(a) => cli::report::run(a),
         Command::Sweep(a) => cli::sweep::run(a),
+        Command::Rules(a) => cli::rules::run(a),
     }
 }

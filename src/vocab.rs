@@ -216,6 +216,9 @@ pub enum Origin {
         /// The file the rules were written in, when not the plan's root file.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         file: Option<String>,
+        /// The arm's `///` comment (for fitted rules: the evidence behind the arm).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        doc: Option<String>,
     },
 }
 

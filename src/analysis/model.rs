@@ -52,6 +52,8 @@ pub struct RuleArm {
     pub next: Option<String>,
     /// The arm as written (one line, comments dropped), for provenance.
     pub text: String,
+    /// The arm's `///` comment, carried into the provenance of what it derives.
+    pub doc: Option<String>,
     pub at: At,
 }
 

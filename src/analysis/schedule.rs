@@ -89,6 +89,7 @@ impl<'a> ScheduleContext<'a> {
             to: f.to.clone(),
             similarity: f.similarity,
             file: self.file(arm.at),
+            doc: arm.doc.clone(),
         }
     }
 }

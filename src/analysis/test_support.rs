@@ -19,6 +19,7 @@ pub fn paper_rules() -> RuleSet {
         after_episodes: Some(after),
         next: Some(next.to_string()),
         text: format!("arm {line}"),
+        doc: None,
         at: At::line(line),
     };
     RuleSet {

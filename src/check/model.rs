@@ -330,6 +330,8 @@ pub struct RuleArm {
     pub next: Option<String>,
     /// The arm as written (`similarity < 0.45 => after 60 episodes, next lr_1e4`).
     pub text: String,
+    /// The arm's `///` comment (e.g. the evidence of `kcacc rules fit`).
+    pub doc: Option<String>,
     pub loc: Loc,
 }
 

@@ -236,6 +236,7 @@ impl Checker<'_> {
                     after_episodes: after,
                     next,
                     text,
+                    doc: arm.doc.clone(),
                     loc: self.loc(file, arm.span),
                 });
             }

@@ -4,6 +4,7 @@ pub mod check;
 pub mod diagnostics;
 pub mod plan;
 pub mod report;
+pub mod rules;
 pub mod run;
 pub mod sim;
 pub mod sweep;

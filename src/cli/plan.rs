@@ -296,10 +296,19 @@ fn fmt_origin(o: &Origin, root: &str, what: &str) -> String {
             to,
             similarity,
             file,
-        } => format!(
-            "sim({from}, {to}) = {similarity:.3} fires `{arm}` (rules {rules}, {}) → {what}",
-            fmt_where(*line, file, root)
-        ),
+            doc,
+        } => {
+            let mut text = format!(
+                "sim({from}, {to}) = {similarity:.3} fires `{arm}` (rules {rules}, {}) → {what}",
+                fmt_where(*line, file, root)
+            );
+            // The arm's `///` comment: for fitted rules, the evidence behind the arm.
+            for l in doc.iter().flat_map(|d| d.lines()) {
+                text.push_str("\n          /// ");
+                text.push_str(l);
+            }
+            text
+        }
     }
 }
 

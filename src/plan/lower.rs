@@ -203,6 +203,7 @@ pub fn lower(program: &m::Program, file: &str) -> Compilation {
                         after_episodes: a.after_episodes,
                         next: a.next.clone(),
                         text: a.text.clone(),
+                        doc: a.doc.clone(),
                         at: at(a.loc),
                     })
                     .collect(),

@@ -92,7 +92,13 @@ pub struct Claim {
     pub baseline_reached: (usize, usize),
 }
 
-fn difference(ci: Option<Interval>, higher_is_better: bool, n_a: usize, n_b: usize) -> Difference {
+/// A difference's verdict: inconclusive without data or with fewer than 2 seeds an arm.
+pub fn difference(
+    ci: Option<Interval>,
+    higher_is_better: bool,
+    n_a: usize,
+    n_b: usize,
+) -> Difference {
     let (verdict, note) = match &ci {
         None => (Verdict::Inconclusive, Some("no data")),
         Some(_) if n_a < 2 || n_b < 2 => (Verdict::Inconclusive, Some("fewer than 2 seeds")),
@@ -108,25 +114,12 @@ pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary) -> Claim {
     let (fa, fb) = (finals(arm), finals(baseline));
     let (aa, ab) = (aucs(arm), aucs(baseline));
     let (ta, tb) = (totals(arm), totals(baseline));
-    let mut episodes = difference(
-        stats::bootstrap_relative_diff(&ta, &tb),
-        false,
-        ta.len(),
-        tb.len(),
+    let episodes = episodes_difference(
+        &ta,
+        &tb,
+        arm.reached() < arm.seeds.len(),
+        baseline.reached() < baseline.seeds.len(),
     );
-    let arm_censored = arm.reached() < arm.seeds.len();
-    let baseline_censored = baseline.reached() < baseline.seeds.len();
-    match episodes.verdict {
-        Verdict::Supported if arm_censored => {
-            episodes.verdict = Verdict::Inconclusive;
-            episodes.note = Some("censored seeds of this arm");
-        }
-        Verdict::Contradicted if baseline_censored => {
-            episodes.verdict = Verdict::Inconclusive;
-            episodes.note = Some("censored seeds of the baseline");
-        }
-        _ => {}
-    }
     Claim {
         arm: arm.label.clone(),
         baseline: baseline.label.clone(),
@@ -138,6 +131,36 @@ pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary) -> Claim {
         arm_reached: (arm.reached(), arm.seeds.len()),
         baseline_reached: (baseline.reached(), baseline.seeds.len()),
     }
+}
+
+/// Total episodes to the threshold of `ta` against `tb` (per seed, a seed that never reached
+/// it at the episodes it ran): the relative difference, fewer is better. A censored total
+/// is a lower bound, so "fewer" is supported only when no seed of `ta` is censored, and
+/// contradicted only when no seed of `tb` is.
+pub fn episodes_difference(
+    ta: &[f64],
+    tb: &[f64],
+    arm_censored: bool,
+    baseline_censored: bool,
+) -> Difference {
+    let mut episodes = difference(
+        stats::bootstrap_relative_diff(ta, tb),
+        false,
+        ta.len(),
+        tb.len(),
+    );
+    match episodes.verdict {
+        Verdict::Supported if arm_censored => {
+            episodes.verdict = Verdict::Inconclusive;
+            episodes.note = Some("censored seeds of this arm");
+        }
+        Verdict::Contradicted if baseline_censored => {
+            episodes.verdict = Verdict::Inconclusive;
+            episodes.note = Some("censored seeds of the baseline");
+        }
+        _ => {}
+    }
+    episodes
 }
 
 /// `+0.23`, `−0.10` (a minus sign, not a hyphen).

@@ -15,7 +15,9 @@ pub mod stats;
 mod summary;
 mod table;
 
-pub use compare::{arm_stats, claim, claims, ArmStats, Claim, Difference};
+pub use compare::{
+    arm_stats, claim, claims, difference, episodes_difference, ArmStats, Claim, Difference,
+};
 pub use learnability::{
     default_budgets, learnability, target_steps, Censored, Learnability, SeedLearnability,
     RECENT_EVALS,

@@ -54,9 +54,16 @@ pub fn identity_view(plan: &Plan) -> Plan {
     for stage in &mut p.stages {
         for prov in &mut stage.provenance {
             match &mut prov.origin {
-                Origin::Explicit { line, file } | Origin::Derived { line, file, .. } => {
+                Origin::Explicit { line, file } => {
                     *line = 0;
                     *file = None;
+                }
+                Origin::Derived {
+                    line, file, doc, ..
+                } => {
+                    *line = 0;
+                    *file = None;
+                    *doc = None;
                 }
                 Origin::Default { line, file } => {
                     *line = None;

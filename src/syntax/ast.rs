@@ -291,6 +291,8 @@ pub struct RuleArm {
     pub cond: RuleCond,
     pub actions: Vec<RuleAction>,
     pub span: Span,
+    /// The `///` lines directly above the arm (lines joined with `\n`).
+    pub doc: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq)]

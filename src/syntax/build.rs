@@ -716,6 +716,7 @@ impl<'t> Builder<'t> {
                 cond,
                 actions,
                 span,
+                doc: doc_before(self.text, span.start),
             });
         }
         Rules {

@@ -1,0 +1,123 @@
+//! `kcacc rules fit SWEEP_DIR... [--objective total_to_threshold|auc|final] [--threshold F]
+//! [--window W] [--budget N] [--edges E,...] [--name NAME] [--format kcac|json] [--out FILE]`:
+//! the rules M fitted from sweeps' results (`kcac::fit`), printed or written.
+
+use kcac::fit::{self, FitOptions, Format, Objective};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    pub command: RulesCommand,
+}
+
+#[derive(clap::Subcommand)]
+pub enum RulesCommand {
+    /// Fit rules from sweeps: per similarity band, the pre-training length and next params
+    /// that optimise the objective over seeds, each arm with its evidence as a comment.
+    Fit(FitArgs),
+}
+
+#[derive(clap::Args)]
+pub struct FitArgs {
+    /// Sweep directories (`kcacc sweep --local` or `--slurm`), finished or partly finished.
+    #[arg(required = true, value_name = "SWEEP_DIR")]
+    pub sweeps: Vec<PathBuf>,
+    /// What the best value optimises.
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::TotalToThreshold)]
+    pub objective: ObjectiveArg,
+    /// For total_to_threshold: the fraction of the last WINDOW target-stage episodes solved
+    /// that counts as reaching the threshold.
+    #[arg(long, value_name = "FRACTION", default_value_t = fit::DEFAULT_THRESHOLD, value_parser = fraction)]
+    pub threshold: f64,
+    /// Episodes of the moving window behind the threshold and `final` [default: the target
+    /// stage's success window, else 10].
+    #[arg(long, value_name = "EPISODES", value_parser = clap::value_parser!(u32).range(1..))]
+    pub window: Option<u32>,
+    /// For final: the budget of total episodes (pre-training included) [default: the
+    /// shortest finished seed's total].
+    #[arg(long, value_name = "EPISODES", value_parser = clap::value_parser!(u32).range(1..))]
+    pub budget: Option<u32>,
+    /// Band edges strictly inside (0, 1), increasing, a comma list [default: midpoints
+    /// between the observed similarities].
+    #[arg(long, value_name = "E,...", value_delimiter = ',')]
+    pub edges: Option<Vec<String>>,
+    /// The rules block's name.
+    #[arg(long, default_value = "fitted")]
+    pub name: String,
+    #[arg(long, value_enum, default_value_t = FormatArg::Kcac)]
+    pub format: FormatArg,
+    /// Write here (atomically) instead of printing; a .kcac written here imports the sweeps'
+    /// source files and checks on its own.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum ObjectiveArg {
+    TotalToThreshold,
+    Auc,
+    Final,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum FormatArg {
+    Kcac,
+    Json,
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
+        _ => Err(format!(
+            "`{s}` is not a fraction of episodes solved (0 to 1)"
+        )),
+    }
+}
+
+pub fn run(a: Args) -> ExitCode {
+    match a.command {
+        RulesCommand::Fit(f) => run_fit(f),
+    }
+}
+
+fn run_fit(a: FitArgs) -> ExitCode {
+    let opts = FitOptions {
+        objective: match a.objective {
+            ObjectiveArg::TotalToThreshold => Objective::TotalToThreshold,
+            ObjectiveArg::Auc => Objective::Auc,
+            ObjectiveArg::Final => Objective::Final,
+        },
+        threshold: a.threshold,
+        window: a.window,
+        budget: a.budget,
+        edges: a.edges,
+        name: a.name,
+    };
+    let format = match a.format {
+        FormatArg::Kcac => Format::Kcac,
+        FormatArg::Json => Format::Json,
+    };
+    match fit::fit_rules(&a.sweeps, &opts, format, a.out.as_deref()) {
+        Ok(done) => {
+            for w in &done.fit.warnings {
+                eprintln!("warning: {w}");
+            }
+            match &done.written {
+                Some(path) => eprintln!(
+                    "wrote rules `{}` ({} arms) to {}",
+                    done.fit.name,
+                    done.fit.bands.len(),
+                    path.display()
+                ),
+                None => print!("{}", done.text),
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
