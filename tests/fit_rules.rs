@@ -299,6 +299,8 @@ fn fit_to_a_file_checks_clean_compiles_a_plan_and_explain_shows_the_evidence() {
         far.to_str().unwrap(),
         "--format",
         "json",
+        "--objective",
+        "total_to_threshold",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let j: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();

@@ -56,6 +56,7 @@ pub struct FitArgs {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum ObjectiveArg {
+    #[value(name = "total_to_threshold")]
     TotalToThreshold,
     Auc,
     Final,

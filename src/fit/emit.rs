@@ -219,6 +219,17 @@ fn evidence(fit: &Fit, k: usize) -> String {
                         "  /// runner-up: none (one value observed: nothing was chosen between)\n";
                 }
             }
+            if fit.objective == Objective::TotalToThreshold
+                && f.candidates.iter().all(|c| c.reached == 0)
+            {
+                text += &wrap(
+                    "(no seed of any value reached the threshold: the ranking rests on the \
+                     episodes run, lower bounds only; a lower --threshold or another objective \
+                     says more)",
+                    "  /// ",
+                    100,
+                );
+            }
             if best.next == "default" {
                 text += "  /// (the built-in default params: the arm has no `next`)\n";
             }

@@ -250,6 +250,16 @@ pub fn fit(dirs: &[PathBuf], opts: &FitOptions) -> Result<Fit, FitError> {
     let mut warnings = r.warnings;
     for (k, b) in bands.iter().enumerate() {
         if let Evidence::Fitted(f) = &b.evidence {
+            if opts.objective == Objective::TotalToThreshold
+                && f.candidates.iter().all(|c| c.reached == 0)
+            {
+                warnings.push(format!(
+                    "band {} ({}): no seed reached the threshold, so its values are ranked by \
+                     the episodes they ran (lower bounds)",
+                    k + 1,
+                    emit::condition(&bands, k)
+                ));
+            }
             if f.candidates.len() == 1 {
                 warnings.push(format!(
                     "band {} ({}): one value observed, so there was nothing to choose between",
