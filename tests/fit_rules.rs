@@ -459,6 +459,17 @@ fn bad_input_is_a_clear_error_or_a_warning_naming_the_runs() {
     let o = run(&[near.to_str().unwrap(), "--name", "9x"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 
+    // --out may not replace the sweeps' source file.
+    let before = std::fs::read_to_string(&fx.file).unwrap();
+    let o = run(&[near.to_str().unwrap(), "--out", fx.file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        stderr(&o).contains("that is the sweeps' source file"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&fx.file).unwrap(), before);
+
     // A failed fit writes nothing.
     let target = fx.dir.join("never.kcac");
     let o = run(&[flat.to_str().unwrap(), "--out", target.to_str().unwrap()]);

@@ -316,6 +316,21 @@ fn sources(fit: &Fit) -> Result<Vec<PathBuf>, FitError> {
     Ok(out)
 }
 
+/// `--out` must not replace a sweep's source file (the fitted file imports it).
+pub fn refuse_source(fit: &Fit, out: &Path) -> Result<(), FitError> {
+    let Ok(out) = std::fs::canonicalize(out) else {
+        return Ok(()); // a new file is no source file
+    };
+    if sources(fit)?.contains(&out) {
+        return Err(FitError::Usage(format!(
+            "--out {}: that is the sweeps' source file, which the fitted rules import; write \
+             them to a file of their own (or print them and append them by hand)",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Check the rules block against the sweeps' source files (their params sets): a temporary
 /// file that imports them and holds the block, checked like `kcacc check`.
 pub fn check_rules(fit: &Fit, rules: &str) -> Result<(), FitError> {

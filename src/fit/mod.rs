@@ -327,6 +327,9 @@ pub fn fit_rules(
     out: Option<&std::path::Path>,
 ) -> Result<Fitted, FitError> {
     let fit = fit(dirs, opts)?;
+    if let Some(path) = out {
+        emit::refuse_source(&fit, path)?;
+    }
     let rules = emit::rules_kcac(&fit);
     emit::check_rules(&fit, &rules)?;
     let text = match format {
