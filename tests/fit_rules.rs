@@ -199,8 +199,8 @@ fn golden(name: &str, actual: &str) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden/fit")
         .join(name);
-    let bless = std::env::var_os("KCAC_BLESS").is_some()
-        && std::env::var("CI").map_or(true, |v| v != "true");
+    let bless =
+        std::env::var_os("KCAC_BLESS").is_some() && std::env::var("CI").as_deref() != Ok("true");
     if bless {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, actual).unwrap();
