@@ -15,6 +15,7 @@ pub mod analysis;
 pub mod atomic;
 pub mod check;
 pub mod env;
+pub mod fit;
 pub mod num;
 pub mod plan;
 pub mod render;

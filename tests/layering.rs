@@ -48,6 +48,13 @@ const LAYERS: &[(&str, &[&str])] = &[
             "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report",
         ],
     ),
+    // The rules M fitted from sweeps' results.
+    (
+        "fit",
+        &[
+            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report", "sweep",
+        ],
+    ),
 ];
 
 fn src() -> PathBuf {

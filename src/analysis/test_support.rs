@@ -20,6 +20,7 @@ pub fn paper_rules() -> Rules {
         after_episodes: Some(after),
         next: Some(next.to_string()),
         text: format!("arm {line}"),
+        doc: None,
         loc: Loc::line(line),
     };
     Rules {

@@ -415,6 +415,8 @@ pub struct RuleArm {
     pub next: Option<String>,
     /// The arm as written, on one line (`similarity < 0.45 => after 60 episodes, next lr_1e4`).
     pub text: String,
+    /// The arm's `///` comment (e.g. the evidence of `kcacc rules fit`).
+    pub doc: Option<String>,
     pub loc: Loc,
 }
 
@@ -598,6 +600,7 @@ mod tests {
             after_episodes: None,
             next: None,
             text: String::new(),
+            doc: None,
             loc: Loc::line(1),
         }
     }

@@ -240,6 +240,7 @@ impl Checker<'_> {
                     after_episodes: after,
                     next,
                     text,
+                    doc: arm.doc.clone(),
                     loc: self.loc(file, arm.span),
                 });
             }

@@ -7,6 +7,7 @@ pub mod diagnostics;
 pub mod plan;
 pub mod render;
 pub mod report;
+pub mod rules;
 pub mod run;
 pub mod sim;
 pub mod sweep;
