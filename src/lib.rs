@@ -11,6 +11,8 @@
 pub mod analysis;
 pub mod check;
 pub mod env;
+pub mod fmt;
+pub mod lsp;
 pub mod num;
 pub mod plan;
 pub mod report;

@@ -37,6 +37,10 @@ enum Command {
     Report(cli::report::Args),
     /// Expand, run or submit a sweep of curricula.
     Sweep(cli::sweep::Args),
+    /// Rewrite .kcac files in the canonical layout (`--check` for CI, `-` for editors).
+    Fmt(cli::fmt::Args),
+    /// The language server (LSP over stdio) for editors: diagnostics, hover, navigation.
+    Lsp(cli::lsp::Args),
 }
 
 fn main() -> ExitCode {
@@ -58,5 +62,7 @@ fn main() -> ExitCode {
         Command::Run(a) => cli::run::run(a),
         Command::Report(a) => cli::report::run(a),
         Command::Sweep(a) => cli::sweep::run(a),
+        Command::Fmt(a) => cli::fmt::run(a),
+        Command::Lsp(a) => cli::lsp::run(a),
     }
 }

@@ -2,115 +2,14 @@
 //! deletions, inserted tokens): the checker never panics, and every file it rejects gets
 //! at least one error located inside the text (so it renders), or an I/O error.
 
+mod fuzz_support;
+
+use fuzz_support::mutate;
 use kcac::check;
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-
-const TOKENS: &[&str] = &[
-    "(",
-    ")",
-    "[",
-    "]",
-    "{",
-    "}",
-    ",",
-    "=",
-    "=>",
-    "-",
-    "+",
-    "*",
-    "/",
-    ".",
-    "..",
-    "..=",
-    "<",
-    ">=",
-    "==",
-    "\"",
-    "//",
-    "/*",
-    "*/",
-    "///",
-    "\r\n",
-    "\n",
-    " ",
-    "0",
-    "1e400",
-    "0.45",
-    "007",
-    "when ",
-    "else ",
-    "not ",
-    "and ",
-    "component ",
-    "task ",
-    "extends ",
-    "reward ",
-    "success ",
-    "episode ",
-    "params ",
-    "rules ",
-    "similarity ",
-    "curriculum ",
-    "stage ",
-    "for ",
-    "until ",
-    "at most ",
-    "with ",
-    "transfer ",
-    "seeds ",
-    "generate ",
-    "import ",
-    "scene ",
-    "block_2",
-    "tips",
-    "goal1",
-    "dist(",
-    "overlap(",
-    "init(",
-    "delta(",
-    "x",
-    "\u{e9}",
-    "\u{FEFF}",
-];
-
-fn mutate(rng: &mut ChaCha8Rng, src: &[u8]) -> Vec<u8> {
-    let mut v = src.to_vec();
-    for _ in 0..rng.random_range(1..=4) {
-        let len = v.len().max(1);
-        let at = rng.random_range(0..len).min(v.len());
-        match rng.random_range(0..7) {
-            0 if !v.is_empty() => {
-                let i = at.min(v.len() - 1);
-                v[i] ^= 1 << rng.random_range(0..8);
-            }
-            1 => v.truncate(at),
-            2 => {
-                let end = (at + rng.random_range(1..200)).min(v.len());
-                let chunk = v[at..end].to_vec();
-                let to = rng.random_range(0..=v.len());
-                v.splice(to..to, chunk);
-            }
-            3 => {
-                let end = (at + rng.random_range(1..40)).min(v.len());
-                v.drain(at..end);
-            }
-            4 => {
-                let t = TOKENS[rng.random_range(0..TOKENS.len())].as_bytes();
-                v.splice(at..at, t.iter().copied());
-            }
-            5 => {
-                let t = TOKENS[rng.random_range(0..TOKENS.len())].as_bytes();
-                let end = (at + rng.random_range(1..8)).min(v.len());
-                v.splice(at..end, t.iter().copied());
-            }
-            _ => v.insert(at, rng.random::<u8>()),
-        }
-    }
-    v
-}
 
 #[test]
 fn mutated_curricula_never_crash_and_errors_are_located() {

@@ -2,6 +2,8 @@
 
 pub mod check;
 pub mod diagnostics;
+pub mod fmt;
+pub mod lsp;
 pub mod plan;
 pub mod report;
 pub mod run;

@@ -1,0 +1,106 @@
+//! `kcacc fmt FILE...`: rewrite files in the canonical layout (docs/editors.md); `--check`
+//! lists the files that would change and exits 1; `-` formats standard input to standard
+//! output. A file with syntax errors is left untouched and its diagnostics are printed.
+//! Exit 0 when done (or nothing to change), 1 for syntax errors or `--check` changes, 2 when
+//! a file cannot be read or written.
+
+use super::diagnostics::{self, Format};
+use kcac::fmt::{FileOutcome, Mode};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The .kcac files to format, or `-` for standard input to standard output.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Change nothing: list the files whose layout would change and exit 1 if any.
+    #[arg(long)]
+    pub check: bool,
+    /// How syntax errors are printed: `human` (stderr) or `json` (stdout lines).
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    pub format: Format,
+}
+
+pub fn run(args: Args) -> ExitCode {
+    if args.files.iter().any(|p| p == Path::new("-")) {
+        if args.files.len() > 1 {
+            eprintln!("error: `-` (standard input) cannot be mixed with file names");
+            return ExitCode::from(2);
+        }
+        return run_stdin(&args);
+    }
+    let mode = if args.check { Mode::Check } else { Mode::Write };
+    let report = kcac::fmt::format_files(&args.files, mode);
+    let mut out = std::io::stdout().lock();
+    for (path, outcome) in &report.files {
+        match outcome {
+            FileOutcome::Unchanged => {}
+            FileOutcome::Changed if args.check => {
+                let _ = writeln!(out, "{}", path.display());
+            }
+            FileOutcome::Changed => {}
+            FileOutcome::Rejected(diags) => {
+                diagnostics::emit(diags, args.format);
+                eprintln!("{}: not formatted (it has errors)", path.display());
+            }
+            FileOutcome::Io(message) => eprintln!("error: {message}"),
+        }
+    }
+    let changed = report.changed().count();
+    if args.format == Format::Human {
+        let n = report.files.len();
+        let verb = if args.check {
+            "would change"
+        } else {
+            "changed"
+        };
+        eprintln!(
+            "{n} file{}: {changed} {verb}",
+            if n == 1 { "" } else { "s" }
+        );
+    }
+    if report.has_io_errors() {
+        ExitCode::from(2)
+    } else if report.has_rejections() || (args.check && changed > 0) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn run_stdin(args: &Args) -> ExitCode {
+    let name = Path::new("<stdin>");
+    let mut bytes = Vec::new();
+    if let Err(e) = std::io::stdin().lock().read_to_end(&mut bytes) {
+        eprintln!("error: cannot read standard input: {e}");
+        return ExitCode::from(2);
+    }
+    let formatted = kcac::fmt::from_bytes(name, bytes)
+        .and_then(|text| kcac::fmt::format_text(name, &text).map(|out| (out != text, out)));
+    match formatted {
+        Ok((changed, text)) => {
+            if args.check {
+                if changed {
+                    println!("<stdin>");
+                    return ExitCode::from(1);
+                }
+                return ExitCode::SUCCESS;
+            }
+            let mut out = std::io::stdout().lock();
+            if out
+                .write_all(text.as_bytes())
+                .and_then(|_| out.flush())
+                .is_err()
+            {
+                return ExitCode::from(2);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(diags) => {
+            diagnostics::emit(&diags, args.format);
+            ExitCode::from(1)
+        }
+    }
+}

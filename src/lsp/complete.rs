@@ -1,0 +1,317 @@
+//! Completion: what may come at the cursor, judged from the tokens before it (so it works
+//! on a half-written file) — declared names of the kind the keyword before wants, params
+//! keys inside a `params` block, scene settings inside `scene`, and in expressions the
+//! components, entities and built-in functions with their signatures.
+
+use super::symbols::{SymKind, Symbols};
+use crate::fmt::lex::{self, Kind, Tok};
+use lsp_types::{CompletionItem, CompletionItemKind, Documentation, InsertTextFormat};
+
+/// The built-in functions: name, signature, what it computes. (Kept equal to the
+/// checker's list by a test that calls each with this arity.)
+pub const BUILTINS: &[(&str, &str, &str)] = &[
+    (
+        "dist",
+        "dist(a, b)",
+        "the distance of two points (Vec3 or tips)",
+    ),
+    (
+        "dist_xy",
+        "dist_xy(a, b)",
+        "the x-y distance of two points (Vec3 or tips)",
+    ),
+    ("delta", "delta(x)", "x now minus x at the previous step"),
+    ("init", "init(x)", "x at reset"),
+    (
+        "overlap",
+        "overlap(block, goal)",
+        "the fractional overlap of a block with a goal, e.g. overlap(block_2, goal_2)",
+    ),
+    ("abs", "abs(x)", "the absolute value"),
+    ("min", "min(a, b)", "the smaller of two numbers"),
+    ("max", "max(a, b)", "the larger of two numbers"),
+    ("clamp", "clamp(x, lo, hi)", "x limited to [lo, hi]"),
+    ("norm", "norm(v)", "the Euclidean norm"),
+];
+
+/// The entities a reward or placement reads.
+pub const ENTITIES: &[(&str, &str)] = &[
+    ("block_1", "the first block's centre (Vec3)"),
+    ("block_2", "the second block's centre (Vec3)"),
+    ("goal_1", "the first goal's centre (Vec3)"),
+    ("goal_2", "the second goal's centre (Vec3)"),
+    ("tips", "the three fingertip positions"),
+    ("joint_pos", "the nine joint positions"),
+    ("joint_vel", "the nine joint velocities"),
+    ("time", "seconds since the episode began"),
+];
+
+/// Params keys with what they set (docs/language.md, "params").
+pub const PARAM_KEYS: &[(&str, &str)] = &[
+    (
+        "learning_rate",
+        "the Adam learning rate of actor and critics",
+    ),
+    ("tau", "the target networks' soft-update rate"),
+    ("gamma", "the discount factor"),
+    (
+        "ent_coef",
+        "the entropy coefficient: a number, or `auto` / `auto 0.1` (learned)",
+    ),
+    (
+        "target_entropy",
+        "the entropy target of a learned coefficient: `auto` or a number",
+    ),
+    ("batch_size", "transitions per gradient step"),
+    ("buffer_size", "replay buffer capacity"),
+    (
+        "learning_starts",
+        "environment steps before the first update",
+    ),
+    ("train_freq", "environment steps between updates"),
+    ("gradient_steps", "gradient steps per update"),
+    ("hidden", "hidden layer widths, e.g. [256, 256]"),
+    ("n_step", "n-step returns (1: plain TD)"),
+];
+
+pub const SCENE_KEYS: &[(&str, &str)] = &[
+    ("physics_hz", "physics steps per second"),
+    ("skip_frame", "physics steps per control step"),
+    (
+        "action",
+        "what the actions command: joint_positions, joint_deltas, tip_positions, tip_deltas",
+    ),
+    ("action_rate", "a delta mode's largest change per second"),
+];
+
+const TOP_KEYWORDS: &[&str] = &[
+    "import",
+    "scene",
+    "component",
+    "task",
+    "params",
+    "rules",
+    "curriculum",
+    "generate",
+    "sweep",
+];
+const TASK_KEYWORDS: &[&str] = &["reward", "success", "episode", "jitter", "when", "else"];
+const CURRICULUM_KEYWORDS: &[&str] = &[
+    "stage", "for", "until", "with", "transfer", "seeds", "evaluate", "rules", "default",
+];
+const RULES_KEYWORDS: &[&str] = &["metric", "similarity", "after", "next", "in"];
+
+/// What the cursor is in.
+#[derive(Debug, PartialEq)]
+enum Context {
+    /// A name of this kind is wanted (after `extends`, `with`, ...).
+    Name(SymKind),
+    /// At the start of an entry of a `params` block.
+    ParamKey,
+    SceneKey,
+    /// Inside an expression (after `=`, an operator, `(`...).
+    Expr,
+    /// Between declarations, or inside a block of this keyword.
+    Block(Option<&'static str>),
+}
+
+fn context(toks: &[Tok<'_>]) -> Context {
+    // The declaration the cursor is in and whether inside its braces.
+    let mut decl: Option<&'static str> = None;
+    let mut depth = 0usize;
+    for t in toks {
+        if depth == 0 && t.kind == Kind::Word {
+            if let Some(k) = TOP_KEYWORDS.iter().find(|k| **k == t.text) {
+                decl = Some(k);
+            }
+        }
+        if t.is("{") || t.is("(") || t.is("[") {
+            depth += 1;
+        } else if t.is("}") || t.is(")") || t.is("]") {
+            depth = depth.saturating_sub(1);
+        }
+    }
+    let code: Vec<&Tok<'_>> = toks.iter().filter(|t| !t.is_comment()).collect();
+    let last = code.last().copied();
+    if let Some(l) = last {
+        if l.kind == Kind::Word {
+            let wanted = match (decl, l.text) {
+                (_, "extends" | "stage" | "target" | "from") => Some(SymKind::Task),
+                (_, "with" | "default" | "next") => Some(SymKind::Params),
+                (Some("curriculum" | "generate" | "sweep"), "rules") => Some(SymKind::Rules),
+                (Some("sweep"), "curriculum") => Some(SymKind::Curriculum),
+                _ => None,
+            };
+            if let Some(k) = wanted {
+                return Context::Name(k);
+            }
+        }
+        // `from a, b, `: a `,` in a generate block continues its task list.
+        if l.is(",") && decl == Some("generate") {
+            return Context::Name(SymKind::Task);
+        }
+    }
+    if depth > 0 && decl == Some("params") && starts_entry(last) {
+        return Context::ParamKey;
+    }
+    if depth > 0 && decl == Some("scene") && starts_entry(last) {
+        return Context::SceneKey;
+    }
+    let in_expr = last.is_some_and(|l| {
+        (l.kind == Kind::Punct && !l.is("{") && !l.is("}") && !l.is(","))
+            || matches!(l.text, "when" | "not" | "and" | "or" | "else")
+            || (l.is(",") && depth > 1)
+    });
+    if in_expr && matches!(decl, Some("component" | "task")) {
+        return Context::Expr;
+    }
+    Context::Block(if depth == 0 { None } else { decl })
+}
+
+/// After `{` or `,` (or a value) in a `params`/`scene` block: a key comes next.
+fn starts_entry(last: Option<&Tok<'_>>) -> bool {
+    match last {
+        None => true,
+        Some(l) => {
+            l.is("{") || l.is(",") || matches!(l.kind, Kind::Number | Kind::Punct | Kind::Word)
+        }
+    }
+}
+
+fn item(label: &str, kind: CompletionItemKind, detail: &str) -> CompletionItem {
+    CompletionItem {
+        label: label.to_string(),
+        kind: Some(kind),
+        detail: (!detail.is_empty()).then(|| detail.to_string()),
+        ..Default::default()
+    }
+}
+
+fn kind_of(k: SymKind) -> CompletionItemKind {
+    match k {
+        SymKind::Component => CompletionItemKind::FUNCTION,
+        SymKind::Task => CompletionItemKind::CLASS,
+        SymKind::Params => CompletionItemKind::STRUCT,
+        SymKind::Rules => CompletionItemKind::ENUM,
+        SymKind::Curriculum | SymKind::Generate | SymKind::Sweep => CompletionItemKind::MODULE,
+    }
+}
+
+fn names(syms: &Symbols, kind: SymKind, out: &mut Vec<CompletionItem>) {
+    for d in syms.names(kind) {
+        let mut it = item(&d.name, kind_of(kind), kind.word());
+        if let Some(doc) = &d.doc {
+            it.documentation = Some(Documentation::String(doc.clone()));
+        }
+        out.push(it);
+    }
+}
+
+fn keywords(words: &[&str], out: &mut Vec<CompletionItem>) {
+    for w in words {
+        out.push(item(w, CompletionItemKind::KEYWORD, "keyword"));
+    }
+}
+
+/// Completions at byte `offset` of `text` (the root file of `syms`).
+pub fn complete(text: &str, offset: usize, syms: &Symbols) -> Vec<CompletionItem> {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    // The word being typed is not context.
+    let head = &text[..offset];
+    let word_start = head
+        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .map_or(0, |i| i + 1);
+    let ctx = match lex::scan(&text[..word_start]) {
+        Ok(toks) => context(&toks),
+        Err(_) => Context::Block(None),
+    };
+    let mut out = Vec::new();
+    match ctx {
+        Context::Name(kind) => names(syms, kind, &mut out),
+        Context::ParamKey => {
+            for (k, d) in PARAM_KEYS {
+                out.push(item(k, CompletionItemKind::PROPERTY, d));
+            }
+            keywords(&["auto"], &mut out);
+        }
+        Context::SceneKey => {
+            for (k, d) in SCENE_KEYS {
+                out.push(item(k, CompletionItemKind::PROPERTY, d));
+            }
+        }
+        Context::Expr => {
+            names(syms, SymKind::Component, &mut out);
+            for (name, d) in ENTITIES {
+                out.push(item(name, CompletionItemKind::VARIABLE, d));
+            }
+            for (name, sig, d) in BUILTINS {
+                let mut it = item(name, CompletionItemKind::FUNCTION, sig);
+                it.documentation = Some(Documentation::String(format!("{sig}: {d}")));
+                it.insert_text = Some(format!("{name}($0)"));
+                it.insert_text_format = Some(InsertTextFormat::SNIPPET);
+                out.push(it);
+            }
+            keywords(&["when", "else", "not", "and", "or"], &mut out);
+        }
+        Context::Block(decl) => match decl {
+            None => keywords(TOP_KEYWORDS, &mut out),
+            Some("task") => {
+                keywords(TASK_KEYWORDS, &mut out);
+                for (name, d) in ENTITIES.iter().filter(|(n, _)| n.starts_with(['b', 'g'])) {
+                    out.push(item(name, CompletionItemKind::VARIABLE, d));
+                }
+                names(syms, SymKind::Component, &mut out);
+            }
+            Some("curriculum") => keywords(CURRICULUM_KEYWORDS, &mut out),
+            Some("rules") => keywords(RULES_KEYWORDS, &mut out),
+            Some("generate") => keywords(
+                &["target", "from", "rules", "at", "most", "stages"],
+                &mut out,
+            ),
+            Some("sweep") => keywords(
+                &["curriculum", "stage", "for", "with", "rules", "seeds"],
+                &mut out,
+            ),
+            Some(_) => {}
+        },
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ctx(s: &str) -> Context {
+        context(&lex::scan(s).unwrap())
+    }
+
+    #[test]
+    fn contexts() {
+        assert_eq!(ctx("task a extends "), Context::Name(SymKind::Task));
+        assert_eq!(
+            ctx("curriculum c {\n  stage a with "),
+            Context::Name(SymKind::Params)
+        );
+        assert_eq!(
+            ctx("curriculum c {\n  rules "),
+            Context::Name(SymKind::Rules)
+        );
+        assert_eq!(
+            ctx("rules r { similarity < 0.5 => next "),
+            Context::Name(SymKind::Params)
+        );
+        assert_eq!(ctx("params p {\n  gamma 0.9,\n  "), Context::ParamKey);
+        assert_eq!(ctx("params p {\n  gamma 0.9\n  "), Context::ParamKey);
+        assert_eq!(ctx("scene { "), Context::SceneKey);
+        assert_eq!(ctx("component a = "), Context::Expr);
+        assert_eq!(ctx("task t { reward = 1 x + "), Context::Expr);
+        assert_eq!(ctx("component a = dist(tips, "), Context::Expr);
+        assert_eq!(ctx("task t {\n  "), Context::Block(Some("task")));
+        assert_eq!(ctx("component a = x\n"), Context::Block(None));
+        assert_eq!(ctx(""), Context::Block(None));
+    }
+}

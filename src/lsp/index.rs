@@ -1,0 +1,228 @@
+//! The one adapter between the checker's public output and the language server: running
+//! the checker on a buffer, and turning the checked compilation (tasks, presence vectors,
+//! similarity, params sets, the plans of the file's curricula) into plain facts the hover
+//! shows. Nothing else in `lsp` reads the checker's or the planner's models, so a change
+//! there is answered here.
+
+use crate::analysis::Metric;
+use crate::check::{self, Diagnostic};
+use crate::plan::{self, Compilation, Origin, Plan, Transition};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A buffer that checked clean: its compilation.
+#[derive(Debug)]
+pub struct Checked {
+    compilation: Compilation,
+}
+
+/// Check a buffer (its imports come from disk): every diagnostic of every file, and the
+/// compilation when there are no errors.
+pub fn check(path: &Path, text: &str) -> (Vec<Diagnostic>, Option<Checked>) {
+    let (program, diagnostics) = check::check_source(path, text);
+    let checked = program.map(|p| {
+        let shown = path.to_string_lossy().replace('\\', "/");
+        Checked {
+            compilation: plan::lower::lower(&p, &shown),
+        }
+    });
+    (diagnostics, checked)
+}
+
+/// What a task is, as computed.
+#[derive(Debug, Clone, Default)]
+pub struct TaskFacts {
+    /// 0/1 per basis component.
+    pub presence: Vec<u8>,
+    /// Cosine similarity to every other task, in declaration order.
+    pub similarity: Vec<(String, f64)>,
+}
+
+/// One stage of a curriculum's plan, as `kcacc explain` tells it.
+#[derive(Debug, Clone, Default)]
+pub struct StageFacts {
+    pub of: usize,
+    pub length: String,
+    pub params: String,
+    /// One line per decided value: where it came from.
+    pub why: Vec<String>,
+}
+
+/// Everything the hover shows beyond the source text.
+#[derive(Debug, Clone, Default)]
+pub struct Facts {
+    pub basis: Vec<String>,
+    pub tasks: HashMap<String, TaskFacts>,
+    /// Resolved values per params set: (key, value, filled from the built-in default).
+    pub params: HashMap<String, Vec<(String, String, bool)>>,
+    /// By (curriculum, stage index).
+    pub stages: HashMap<(String, usize), StageFacts>,
+    /// A curriculum whose plan cannot be built, with why.
+    pub unplanned: HashMap<String, String>,
+}
+
+impl Checked {
+    pub fn facts(&self) -> Facts {
+        let c = &self.compilation;
+        let mut facts = Facts::default();
+        let tv = c.vectors();
+        let matrix = tv.matrix(Metric::Cosine);
+        facts.basis = tv.basis.clone();
+        for (i, name) in tv.tasks.iter().enumerate() {
+            let similarity = tv
+                .tasks
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(j, other)| (other.clone(), matrix[i][j]))
+                .collect();
+            facts.tasks.insert(
+                name.clone(),
+                TaskFacts {
+                    presence: tv.presence[i].clone(),
+                    similarity,
+                },
+            );
+        }
+        for spec in &c.params {
+            let (resolved, filled) = spec.resolve();
+            let filled_keys: Vec<&str> = filled.iter().map(String::as_str).collect();
+            facts
+                .params
+                .insert(spec.name.clone(), params_rows(&resolved, &filled_keys));
+        }
+        for name in c.curriculum_names() {
+            match c.plan(Some(&name)) {
+                Ok(p) => stage_facts(&p, &name, &c.files, &mut facts.stages),
+                Err(e) => {
+                    facts.unplanned.insert(name, e.to_string());
+                }
+            }
+        }
+        facts
+    }
+}
+
+/// A resolved params set as (key, value as the language writes it, filled from the
+/// built-in default), in the plan's field order.
+fn params_rows(p: &crate::vocab::Params, filled: &[&str]) -> Vec<(String, String, bool)> {
+    use serde_json::value::RawValue;
+    use serde_json::Value;
+    // Numbers keep their written text in the plan's serialization (`1e-5`).
+    let text = serde_json::to_string(p).unwrap_or_default();
+    let raw: std::collections::BTreeMap<String, Box<RawValue>> =
+        serde_json::from_str(&text).unwrap_or_default();
+    let order: Vec<String> = match serde_json::from_str::<Value>(&text) {
+        Ok(Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    };
+    order
+        .into_iter()
+        .filter(|k| k != "name")
+        .filter_map(|k| {
+            let r = raw.get(&k)?.get();
+            let shown = match serde_json::from_str::<
+                std::collections::BTreeMap<String, Box<RawValue>>,
+            >(r)
+            {
+                // `{"mode": "auto", "init": 0.1}` → `auto 0.1`; `{"mode": "fixed", "value": 1e-3}` → `1e-3`.
+                Ok(m) => {
+                    let mode = m.get("mode").map(|v| v.get().trim_matches('"').to_string());
+                    let rest: Vec<&str> = m
+                        .iter()
+                        .filter(|(k, _)| k.as_str() != "mode")
+                        .map(|(_, v)| v.get())
+                        .collect();
+                    match mode.as_deref() {
+                        Some("auto") | None => std::iter::once("auto")
+                            .filter(|_| mode.is_some())
+                            .chain(rest)
+                            .collect::<Vec<_>>()
+                            .join(" "),
+                        Some(_) => rest.join(" "),
+                    }
+                }
+                Err(_) => r.trim_matches('"').to_string(),
+            };
+            let was_filled = filled.contains(&k.as_str());
+            Some((k, shown, was_filled))
+        })
+        .collect()
+}
+
+fn where_(line: Option<u32>, file: &Option<String>, files: &[String]) -> String {
+    let file = file.as_deref().or(files.first().map(String::as_str));
+    match (file, line) {
+        (Some(f), Some(l)) => format!("{f}:{l}"),
+        (Some(f), None) => f.to_string(),
+        (None, Some(l)) => format!("line {l}"),
+        (None, None) => "the built-in default".into(),
+    }
+}
+
+fn stage_facts(
+    p: &Plan,
+    curriculum: &str,
+    files: &[String],
+    out: &mut HashMap<(String, usize), StageFacts>,
+) {
+    for (k, s) in p.stages.iter().enumerate() {
+        let length = match &s.transition {
+            Transition::Episodes { episodes } => format!("{episodes} episodes"),
+            Transition::Metric {
+                metric,
+                cmp,
+                threshold,
+                window,
+                at_most,
+            } => format!(
+                "until {} {} {} over {window} episodes, at most {at_most} episodes",
+                metric.as_str(),
+                cmp.symbol(),
+                threshold.text
+            ),
+        };
+        let why = s
+            .provenance
+            .iter()
+            .map(|pv| {
+                let origin = match &pv.origin {
+                    Origin::Explicit { line, file } => {
+                        format!("written at {}", where_(Some(*line), file, files))
+                    }
+                    Origin::Default { line: None, .. } => "the built-in default".to_string(),
+                    Origin::Default { line, file } => {
+                        format!("the curriculum's default ({})", where_(*line, file, files))
+                    }
+                    Origin::Derived {
+                        rules,
+                        arm,
+                        line,
+                        from,
+                        to,
+                        similarity,
+                        file,
+                    } => format!(
+                        "rules `{rules}`, arm `{arm}` ({}): similarity({from}, {to}) = {similarity:.3}",
+                        where_(Some(*line), file, files)
+                    ),
+                };
+                let filled = if pv.filled_from_default.is_empty() {
+                    String::new()
+                } else {
+                    format!("; from the built-in default: {}", pv.filled_from_default.join(", "))
+                };
+                format!("{}: {origin}{filled}", pv.field)
+            })
+            .collect();
+        out.insert(
+            (curriculum.to_string(), k),
+            StageFacts {
+                of: p.stages.len(),
+                length,
+                params: s.params.name.clone(),
+                why,
+            },
+        );
+    }
+}
