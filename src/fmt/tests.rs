@@ -86,8 +86,8 @@ fn every_token_survives_tight_writing() {
         "rules r { similarity in [0.1, 0.2)  => after 3 episodes, next p similarity < 0.1 => next p }\n"
     );
     assert_eq!(
-        fmt("curriculum c{seeds[0,1]stage t for 250episodes,transfer weights,alpha}"),
-        "curriculum c { seeds [0, 1] stage t for 250 episodes, transfer weights, alpha }\n"
+        fmt("curriculum c{seeds[0,1]stage t for 250episodes transfer weights,alpha}"),
+        "curriculum c { seeds [0, 1] stage t for 250 episodes transfer weights, alpha }\n"
     );
 }
 

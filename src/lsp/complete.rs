@@ -118,19 +118,21 @@ enum Context {
 fn context(toks: &[Tok<'_>]) -> Context {
     // The declaration the cursor is in and whether inside its braces.
     let mut decl: Option<&'static str> = None;
-    let mut depth = 0usize;
+    let mut open: Vec<&str> = Vec::new();
     for t in toks {
-        if depth == 0 && t.kind == Kind::Word {
+        if open.is_empty() && t.kind == Kind::Word {
             if let Some(k) = TOP_KEYWORDS.iter().find(|k| **k == t.text) {
                 decl = Some(k);
             }
         }
         if t.is("{") || t.is("(") || t.is("[") {
-            depth += 1;
+            open.push(t.text);
         } else if t.is("}") || t.is(")") || t.is("]") {
-            depth = depth.saturating_sub(1);
+            open.pop();
         }
     }
+    let depth = open.len();
+    let in_brackets = matches!(open.last(), Some(&"(") | Some(&"["));
     let code: Vec<&Tok<'_>> = toks.iter().filter(|t| !t.is_comment()).collect();
     let last = code.last().copied();
     if let Some(l) = last {
@@ -160,7 +162,7 @@ fn context(toks: &[Tok<'_>]) -> Context {
     let in_expr = last.is_some_and(|l| {
         (l.kind == Kind::Punct && !l.is("{") && !l.is("}") && !l.is(","))
             || matches!(l.text, "when" | "not" | "and" | "or" | "else")
-            || (l.is(",") && depth > 1)
+            || (l.is(",") && in_brackets)
     });
     if in_expr && matches!(decl, Some("component" | "task")) {
         return Context::Expr;
@@ -287,6 +289,45 @@ mod tests {
 
     fn ctx(s: &str) -> Context {
         context(&lex::scan(s).unwrap())
+    }
+
+    fn help_list(text: &str, after: &str) -> Vec<String> {
+        let (_, diags) = crate::check::check_source(std::path::Path::new("t.kcac"), text);
+        let help = diags
+            .iter()
+            .find_map(|d| d.help.clone().filter(|h| h.contains(after)))
+            .unwrap_or_else(|| panic!("no help with {after:?} for {text}"));
+        let list = help.split(after).nth(1).unwrap();
+        list.split(", ")
+            .map(|s| s.trim_end_matches('.').to_string())
+            .collect()
+    }
+
+    #[test]
+    fn the_tables_are_the_checkers() {
+        let builtins = help_list(
+            "component c = nosuchthing(1)\n",
+            "the built-in functions are ",
+        );
+        let mine: Vec<String> = BUILTINS.iter().map(|b| b.0.to_string()).collect();
+        assert_eq!(mine, builtins);
+        let keys = help_list("params p { zzzzzz 1 }\n", "the keys are ");
+        let mine: Vec<String> = PARAM_KEYS.iter().map(|k| k.0.to_string()).collect();
+        assert_eq!(mine, keys);
+        // Each signature has the arity the checker wants.
+        for (name, sig, _) in BUILTINS {
+            let n = sig.matches(',').count() + 1;
+            let args = vec!["1"; n].join(", ");
+            let (_, diags) = crate::check::check_source(
+                std::path::Path::new("t.kcac"),
+                &format!("component c = {name}({args})\n"),
+            );
+            assert!(
+                diags.iter().all(|d| d.code != "kcac::type::arity"),
+                "{sig}: {:?}",
+                diags.iter().map(|d| d.to_string()).collect::<Vec<_>>()
+            );
+        }
     }
 
     #[test]
