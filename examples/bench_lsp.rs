@@ -12,7 +12,7 @@
 //! `cargo build --release && cargo run --release --example bench_lsp`
 
 use serde_json::{json, Value};
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
@@ -187,7 +187,7 @@ fn main() {
         } else {
             format!("{}", i % 97)
         };
-        let change = json!({"range": {"start": {"line": line0, "character": col - cur_len}, "end": {"line": line0, "character": col}}, "text": new});
+        let change = json!({"range": {"start": {"line": line0, "character": col - 1}, "end": {"line": line0, "character": col - 1 + cur_len}}, "text": new});
         let t = Instant::now();
         send(
             &mut w,
@@ -238,8 +238,10 @@ fn main() {
         .map(|(i, k)| format!("{i}: {:.1}", *k as f64 / 1024.0))
         .collect();
     println!("server RSS MiB after N edits: {}", rs.join(", "));
+    let half = rss.len() / 2;
     println!(
-        "RSS growth from edit 100 to edit {edits}: {:+.1} MiB; server exit: {status}",
-        (rss.last().unwrap().1 as f64 - rss[1].1 as f64) / 1024.0
+        "RSS change over the last {} edits: {:+.1} MiB; server exit: {status}",
+        edits - rss[half].0,
+        (rss.last().unwrap().1 as f64 - rss[half].1 as f64) / 1024.0
     );
 }
