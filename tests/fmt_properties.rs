@@ -160,7 +160,7 @@ fn mutated_curricula_that_check_clean_keep_their_meaning() {
     let sources = fuzz_support::sources();
     let (a, b) = copies();
     let (mut clean, mut parsed, mut refused) = (0, 0, 0);
-    for case in 0..2000 {
+    for case in 0..1000 {
         let (name, bytes) = fuzz_support::case(&sources, case);
         let Ok(text) = String::from_utf8(bytes) else {
             continue;

@@ -10,6 +10,10 @@
 //!
 //! Front doors: [`serve_stdio`] (the CLI) and [`serve`] (any `lsp_server::Connection`).
 
+// `lsp_types::Uri` hashes and compares by its text (its `Hash`/`Eq` impls); the parser's
+// interior cells clippy sees never change that, so URIs are sound map keys.
+#![allow(clippy::mutable_key_type)]
+
 mod actions;
 mod complete;
 mod hover;
