@@ -16,6 +16,8 @@ pub mod atomic;
 pub mod check;
 pub mod env;
 pub mod fit;
+pub mod fmt;
+pub mod lsp;
 pub mod num;
 pub mod plan;
 pub mod render;

@@ -42,6 +42,10 @@ enum Command {
     Sweep(cli::sweep::Args),
     /// Rules (the paper's M) from experiments: `kcacc rules fit SWEEP_DIR...`.
     Rules(cli::rules::Args),
+    /// Rewrite .kcac files in the canonical layout (`--check` for CI, `-` for editors).
+    Fmt(cli::fmt::Args),
+    /// The language server (LSP over stdio) for editors: diagnostics, hover, navigation.
+    Lsp(cli::lsp::Args),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +69,8 @@ fn main() -> ExitCode {
         Command::Report(a) => cli::report::run(a),
         Command::Sweep(a) => cli::sweep::run(a),
         Command::Rules(a) => cli::rules::run(a),
+        Command::Fmt(a) => cli::fmt::run(a),
+        Command::Lsp(a) => cli::lsp::run(a),
     };
     cli::finish(outcome)
 }

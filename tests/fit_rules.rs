@@ -342,7 +342,7 @@ fn edges_leave_empty_bands_to_the_nearest_band_and_say_so() {
         "{rules}"
     );
     assert!(
-        rules.contains("  similarity in 0.5..0.7 => after 2 episodes, next fast\n"),
+        rules.contains("  similarity in 0.5..0.7  => after 2 episodes, next fast\n"),
         "{rules}"
     );
 }

@@ -48,11 +48,19 @@ const LAYERS: &[(&str, &[&str])] = &[
             "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report",
         ],
     ),
+    // Editor support: the formatter (tokens and comments, checked by reparsing) and the
+    // language server.
+    ("fmt", &["num", "syntax", "check"]),
+    (
+        "lsp",
+        &["num", "vocab", "syntax", "check", "analysis", "plan", "fmt"],
+    ),
     // The rules M fitted from sweeps' results.
     (
         "fit",
         &[
-            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report", "sweep",
+            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report",
+            "sweep", "fmt",
         ],
     ),
 ];

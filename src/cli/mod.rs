@@ -4,6 +4,8 @@
 
 pub mod check;
 pub mod diagnostics;
+pub mod fmt;
+pub mod lsp;
 pub mod plan;
 pub mod render;
 pub mod report;

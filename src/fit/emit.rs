@@ -282,7 +282,9 @@ pub fn rules_kcac(fit: &Fit) -> String {
         );
     }
     s.push_str("}\n");
-    s
+    // In `kcacc fmt`'s canonical layout, so the emitted file passes `fmt --check`; the text
+    // is ours and always parses, so the formatter cannot refuse it.
+    crate::fmt::format_text(std::path::Path::new("fitted.kcac"), &s).unwrap_or(s)
 }
 
 /// The fit as JSON (the `Fit` structure, pretty-printed).

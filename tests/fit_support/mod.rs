@@ -4,7 +4,6 @@
 #![allow(dead_code)]
 
 use crate::cli_support::{kcacc, text};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Three tasks over four components: `target` (a, b), `near` (a, b, c; cosine 0.816 with
