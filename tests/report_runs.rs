@@ -148,7 +148,11 @@ fn a_run_in_progress_or_torn_by_a_crash_still_reports() {
     text.push_str("1,2,place,31,3");
     fs::write(&eps, text).unwrap();
     fs::remove_dir_all(two.join("seed_2")).unwrap();
-    let r = report::report(&[two.clone()], &ReportOptions::new(two.join("report"))).unwrap();
+    let r = report::report(
+        std::slice::from_ref(&two),
+        &ReportOptions::new(two.join("report")),
+    )
+    .unwrap();
     assert_eq!(r.summaries[0].seeds.len(), 2);
     assert!(
         r.markdown.contains("Seeds without data yet: [2]"),
@@ -316,7 +320,7 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     let out = dir.path().join("report");
     let mut opts = ReportOptions::new(&out);
     opts.budgets = Some(vec![150, 60, 200]);
-    let r = report::report(&[run.clone()], &opts).unwrap();
+    let r = report::report(std::slice::from_ref(&run), &opts).unwrap();
     let l = &r.learnability[0];
     assert_eq!(l.budgets, vec![60, 150, 200]);
     let firsts: Vec<(Option<u64>, Option<u64>)> = l
@@ -397,7 +401,7 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     let headers = rows.headers().unwrap().clone();
     assert_eq!(headers.get(16), Some("dir"));
     assert_eq!(headers.get(17), Some("first_solved_reached"));
-    assert_eq!(headers.iter().last(), Some("eval_success_at_200_n"));
+    assert_eq!(headers.iter().next_back(), Some("eval_success_at_200_n"));
     let rec = rows.records().next().unwrap().unwrap();
     let get = |col: &str| {
         rec.get(headers.iter().position(|h| h == col).unwrap())

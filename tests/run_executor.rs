@@ -173,10 +173,10 @@ fn weights_do_not_cross_when_the_plan_says_so() {
     assert_eq!(starts[2]["weights_digest"], ends[1]["weights_digest"]);
 }
 
-fn episodes_and_evals(
-    out: &Path,
-    seed: u64,
-) -> (Vec<Vec<(String, String)>>, Vec<Vec<(String, String)>>) {
+/// A CSV file's rows as (column, value) pairs.
+type Rows = Vec<Vec<(String, String)>>;
+
+fn episodes_and_evals(out: &Path, seed: u64) -> (Rows, Rows) {
     let e = without_timings(&read_csv(&out.join(format!("seed_{seed}/episodes.csv"))));
     let v: Vec<_> = read_csv(&out.join(format!("seed_{seed}/evals.csv")))
         .into_iter()

@@ -334,6 +334,8 @@ mod tests {
     use super::*;
 
     #[test]
+    // 0.7071.. here is a similarity in the data, not 1/√2.
+    #[allow(clippy::approx_constant)]
     fn edges_fall_strictly_between_the_similarities_in_few_digits() {
         assert_eq!(
             between(0.408_248_290_463_863, 0.816_496_580_927_726).text,

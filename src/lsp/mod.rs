@@ -9,7 +9,8 @@
 //! answered — a handler that panics answers an error and the server goes on.
 //!
 //! Front doors: [`serve_stdio`] (the CLI) and [`serve`] (any `lsp_server::Connection`).
-
+// stderr is the server's log (stdout carries the protocol): internal errors are reported there.
+#![allow(clippy::print_stderr)]
 // `lsp_types::Uri` hashes and compares by its text (its `Hash`/`Eq` impls); the parser's
 // interior cells clippy sees never change that, so URIs are sound map keys.
 #![allow(clippy::mutable_key_type)]
