@@ -14,18 +14,7 @@ use std::path::Path;
 #[test]
 fn mutated_curricula_never_crash_and_errors_are_located() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula");
-    let mut sources: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
-        .expect("curricula/")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "kcac"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).expect("read"),
-            )
-        })
-        .collect();
-    sources.sort();
+    let sources = fuzz_support::sources();
     let handler =
         GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor()).with_width(80);
     let scratch = tempfile::tempdir().expect("tempdir");
