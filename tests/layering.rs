@@ -50,7 +50,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     // Editor support: the formatter (tokens and comments, checked by reparsing) and the
     // language server.
-    ("fmt", &["num", "syntax", "check"]),
+    ("fmt", &["num", "atomic", "syntax", "check"]),
     (
         "lsp",
         &["num", "vocab", "syntax", "check", "analysis", "plan", "fmt"],

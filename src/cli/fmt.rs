@@ -1,7 +1,8 @@
 //! `kcacc fmt FILE...`: rewrite files in the canonical layout (docs/editors.md); `--check`
 //! lists the files that would change and exits 1; `-` formats standard input to standard
-//! output. A file with syntax errors is left untouched and its diagnostics are printed.
-//! Exit 0 when done (or nothing to change), 1 for syntax errors or `--check` changes, 2 when
+//! output. A file with errors (syntax or checker) is left untouched and its diagnostics are
+//! printed; `-` (editors) needs only valid syntax. Exit 0 when done (or nothing to change), 1
+//! for errors or `--check` changes, 2 when
 //! a file cannot be read or written.
 
 use super::diagnostics::{self, Format};

@@ -230,13 +230,25 @@ pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<String, Vec<Diagnostic>
 /// Format every file. A file with syntax errors is left untouched (its diagnostics are in
 /// its outcome); a changed file is written to a temporary file beside it and renamed over
 /// it, so a failure never leaves half a file.
+/// The checker's diagnostics for `text` as the file at `path` when it has errors.
+fn checked(path: &Path, text: &str) -> Result<(), Vec<Diagnostic>> {
+    let (program, diagnostics) = crate::check::check_source(path, text);
+    if program.is_some() {
+        Ok(())
+    } else {
+        Err(diagnostics)
+    }
+}
+
 pub fn format_files(paths: &[PathBuf], mode: Mode) -> FmtReport {
     let mut report = FmtReport::default();
     for path in paths {
         let outcome = match read_source(path) {
             Err(message) => FileOutcome::Io(message),
             Ok(Err(diags)) => FileOutcome::Rejected(diags),
-            Ok(Ok(text)) => match format_text(path, &text) {
+            // A file with errors (syntax or checker) is left as it is, its diagnostics
+            // shown; editors format buffers through `format_text`, which needs only syntax.
+            Ok(Ok(text)) => match checked(path, &text).and_then(|()| format_text(path, &text)) {
                 Err(diags) => FileOutcome::Rejected(diags),
                 Ok(out) if out == text => FileOutcome::Unchanged,
                 Ok(out) => match mode {
@@ -254,24 +266,8 @@ pub fn format_files(paths: &[PathBuf], mode: Mode) -> FmtReport {
 }
 
 fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.kcacc-fmt.{}", std::process::id()));
-    let fail = |e: std::io::Error| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot write {}: {e}", path.display())
-    };
-    std::fs::write(&tmp, text).map_err(fail)?;
-    if let Ok(meta) = std::fs::metadata(path) {
-        std::fs::set_permissions(&tmp, meta.permissions()).map_err(fail)?;
-    }
-    std::fs::rename(&tmp, path).map_err(fail)
+    crate::atomic::write(path, text.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 #[cfg(test)]
