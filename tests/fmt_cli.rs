@@ -141,3 +141,39 @@ fn the_shipped_curricula_pass_the_check() {
     let o = kcacc(&args);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
 }
+
+#[test]
+fn a_file_with_checker_errors_is_left_untouched_but_stdin_still_formats() {
+    // Valid syntax, an unknown name: the file is not rewritten and the diagnostic is shown;
+    // an editor's buffer (`-`) is still formatted, as format-on-save wants.
+    let messy_unknown = MESSY.replace("-1 a", "-1 nope");
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("unknown.kcac");
+    std::fs::write(&f, &messy_unknown).unwrap();
+    let o = kcacc(&["fmt", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("kcac::name::unknown"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not formatted (it has errors)"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), messy_unknown);
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kcacc"))
+        .args(["fmt", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(messy_unknown.as_bytes())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stdout(&o), TIDY.replace("-1 a", "-1 nope"));
+}
