@@ -56,7 +56,13 @@ fn a_real_sweep_runs_fits_and_its_rules_check_clean_and_compile_a_plan() {
     );
     let arm = written
         .lines()
-        .find(|l| l.trim_start().starts_with("similarity in [0, 1] => after "))
+        // (whitespace folded: the arms are laid out by `kcacc fmt`)
+        .find(|l| {
+            let words: Vec<&str> = l.split_whitespace().collect();
+            words
+                .join(" ")
+                .starts_with("similarity in [0, 1] => after ")
+        })
         .unwrap_or_else(|| panic!("{written}"));
     assert!(arm.ends_with("episodes, next tiny_slow"), "{arm}");
     let o = kcacc(&["check", rules.to_str().unwrap()]);
