@@ -48,20 +48,7 @@ fn formats_in_place_and_check_lists_what_would_change() {
 
 #[test]
 fn standard_input_to_standard_output() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(["fmt", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(MESSY.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = fmt_stdin(&["fmt", "-"], MESSY);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(stdout(&o), TIDY);
 }
@@ -83,19 +70,7 @@ fn a_file_with_errors_is_left_untouched_with_its_diagnostics() {
     insta::assert_snapshot!("fmt_syntax_error", stderr(&o));
 
     // Standard input: nothing on stdout, the diagnostics on stderr, exit 1.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(["fmt", "-", "--format", "json"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = fmt_stdin(&["fmt", "-", "--format", "json"], text);
     assert_eq!(o.status.code(), Some(1));
     let line: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert_eq!(line["code"], "kcac::parse::syntax");
@@ -160,8 +135,15 @@ fn a_file_with_checker_errors_is_left_untouched_but_stdin_still_formats() {
     );
     assert_eq!(std::fs::read_to_string(&f).unwrap(), messy_unknown);
 
+    let o = fmt_stdin(&["fmt", "-"], &messy_unknown);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stdout(&o), TIDY.replace("-1 a", "-1 nope"));
+}
+
+/// `kcacc ARGS` with `input` on standard input (stdout and stderr captured).
+fn fmt_stdin(args: &[&str], input: &str) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_kcacc"))
-        .args(["fmt", "-"])
+        .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -171,9 +153,7 @@ fn a_file_with_checker_errors_is_left_untouched_but_stdin_still_formats() {
         .stdin
         .take()
         .unwrap()
-        .write_all(messy_unknown.as_bytes())
+        .write_all(input.as_bytes())
         .unwrap();
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert_eq!(stdout(&o), TIDY.replace("-1 a", "-1 nope"));
+    child.wait_with_output().unwrap()
 }
