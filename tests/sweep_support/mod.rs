@@ -12,21 +12,12 @@ pub fn num(t: &str) -> Num {
     Num::parse(t).unwrap()
 }
 
+/// The built-in default with another name and learning rate.
 pub fn params(name: &str, lr: &str) -> Params {
     Params {
         name: name.into(),
         learning_rate: num(lr),
-        tau: num("1e-3"),
-        gamma: num("0.95"),
-        ent_coef: EntCoef::Fixed { value: num("1e-3") },
-        target_entropy: TargetEntropy::Auto,
-        batch_size: 256,
-        buffer_size: 1_000_000,
-        learning_starts: 1000,
-        train_freq: 1,
-        gradient_steps: 1,
-        hidden: vec![256, 256],
-        n_step: 1,
+        ..kcac::check::model::builtin_default()
     }
 }
 
