@@ -37,9 +37,37 @@ pub fn aligned_table<S: AsRef<str>>(header: &[&str], rows: &[Vec<S>], right: &[u
     out
 }
 
+/// `1h 02m`, `3m 12s`, `45.2s`.
+pub fn duration(seconds: f64) -> String {
+    let s = seconds.max(0.0);
+    if s < 60.0 {
+        format!("{s:.1}s")
+    } else if s < 3600.0 {
+        format!("{}m {:02}s", (s / 60.0) as u64, (s % 60.0) as u64)
+    } else {
+        format!(
+            "{}h {:02}m",
+            (s / 3600.0) as u64,
+            ((s % 3600.0) / 60.0) as u64
+        )
+    }
+}
+
+/// A word for a shell command line: quoted only when it needs to be.
+pub fn shell_word(s: &str) -> String {
+    shlex::try_quote(s).map_or_else(|_| s.to_string(), |q| q.into_owned())
+}
+
 #[cfg(test)]
 mod tests {
-    use super::aligned_table;
+    use super::{aligned_table, duration};
+
+    #[test]
+    fn durations_read_well() {
+        assert_eq!(duration(45.24), "45.2s");
+        assert_eq!(duration(192.0), "3m 12s");
+        assert_eq!(duration(3725.0), "1h 02m");
+    }
 
     #[test]
     fn columns_align_on_characters_not_bytes() {

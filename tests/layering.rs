@@ -30,7 +30,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "run",
         &[
-            "num", "vocab", "atomic", "env", "reward", "sim", "rl", "plan",
+            "num", "vocab", "text", "atomic", "env", "reward", "sim", "rl", "plan",
         ],
     ),
     ("report", &["num", "vocab", "text", "atomic", "plan", "run"]),
@@ -39,7 +39,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "render",
         &[
-            "num", "vocab", "atomic", "env", "sim", "plan", "run", "report",
+            "num", "vocab", "atomic", "env", "reward", "sim", "plan", "run", "report",
         ],
     ),
     (

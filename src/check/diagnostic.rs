@@ -168,6 +168,28 @@ impl Diagnostic {
         )
     }
 
+    /// One JSON line: code, severity, message, file, line, column (1-based), offset and length
+    /// (bytes), label, help. Absent values are `null`.
+    pub fn json_line(&self) -> String {
+        let (line, column) = match self.line_col() {
+            Some((l, c)) => (Some(l), Some(c)),
+            None => (None, None),
+        };
+        let v = serde_json::json!({
+            "code": self.code,
+            "severity": match self.severity { Severity::Error => "error", Severity::Warning => "warning" },
+            "message": self.message,
+            "file": self.file.as_ref().map(|f| f.name()),
+            "line": line,
+            "column": column,
+            "offset": self.primary.as_ref().map(|l| l.span.start),
+            "length": self.primary.as_ref().map(|l| l.span.len()),
+            "label": self.primary.as_ref().map(|l| l.text.clone()),
+            "help": self.help,
+        });
+        v.to_string()
+    }
+
     /// A miette report of this diagnostic, with its file as source code.
     pub fn to_report(&self) -> miette::Report {
         let severity = match self.severity {

@@ -2,7 +2,7 @@
 //! object per line). Every command that reports source errors (check, plan, run, sweep)
 //! goes through here so they all look the same.
 
-use kcac::check::{Diagnostic, Severity};
+use kcac::check::Diagnostic;
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::io::{IsTerminal, Write};
 
@@ -49,28 +49,6 @@ pub fn render_one(d: &Diagnostic, handler: &GraphicalReportHandler) -> String {
     out
 }
 
-/// One JSON line: code, severity, message, file, line, column (1-based), offset and length
-/// (bytes), label, help. Absent values are `null`.
-pub fn json_line(d: &Diagnostic) -> String {
-    let (line, column) = match d.line_col() {
-        Some((l, c)) => (Some(l), Some(c)),
-        None => (None, None),
-    };
-    let v = serde_json::json!({
-        "code": d.code,
-        "severity": match d.severity { Severity::Error => "error", Severity::Warning => "warning" },
-        "message": d.message,
-        "file": d.file.as_ref().map(|f| f.name()),
-        "line": line,
-        "column": column,
-        "offset": d.primary.as_ref().map(|l| l.span.start),
-        "length": d.primary.as_ref().map(|l| l.span.len()),
-        "label": d.primary.as_ref().map(|l| l.text.clone()),
-        "help": d.help,
-    });
-    v.to_string()
-}
-
 /// Write every diagnostic: human ones to stderr, JSON lines to stdout.
 pub fn emit(diagnostics: &[Diagnostic], format: Format) {
     match format {
@@ -89,7 +67,7 @@ pub fn emit(diagnostics: &[Diagnostic], format: Format) {
         Format::Json => {
             let mut out = std::io::stdout().lock();
             for d in diagnostics {
-                let _ = writeln!(out, "{}", json_line(d));
+                let _ = writeln!(out, "{}", d.json_line());
             }
         }
     }
@@ -103,4 +81,12 @@ pub fn counts(errors: usize, warnings: usize) -> String {
         plural(errors, "error"),
         plural(warnings, "warning")
     )
+}
+
+/// A file's diagnostics, then `FILE: 2 errors, 1 warning`; the failure left to return.
+pub fn emit_with_counts(file: &std::path::Path, ds: &[Diagnostic]) -> super::Failure {
+    emit(ds, Format::Human);
+    let errors = ds.iter().filter(|d| d.is_error()).count();
+    eprintln!("{}: {}", file.display(), counts(errors, ds.len() - errors));
+    super::Failure::said(super::Exit::Findings)
 }

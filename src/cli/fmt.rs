@@ -50,19 +50,10 @@ pub fn run(args: Args) -> Outcome {
             FileOutcome::Io(message) => eprintln!("error: {message}"),
         }
     }
-    let changed = report.changed().count();
     if args.format == Format::Human {
-        let n = report.files.len();
-        let verb = if args.check {
-            "would change"
-        } else {
-            "changed"
-        };
-        eprintln!(
-            "{n} file{}: {changed} {verb}",
-            if n == 1 { "" } else { "s" }
-        );
+        eprintln!("{}", report.tally(mode));
     }
+    let changed = report.changed().count();
     if report.has_io_errors() {
         Err(Failure::said(Exit::Usage))
     } else if report.has_rejections() || (args.check && changed > 0) {
@@ -73,32 +64,21 @@ pub fn run(args: Args) -> Outcome {
 }
 
 fn run_stdin(args: &Args) -> Outcome {
-    let name = Path::new("<stdin>");
     let mut bytes = Vec::new();
     std::io::stdin()
         .lock()
         .read_to_end(&mut bytes)
         .map_err(|e| Failure::usage(format!("cannot read standard input: {e}")))?;
-    let formatted = kcac::fmt::from_bytes(name, bytes)
-        .and_then(|text| kcac::fmt::format_text(name, &text).map(|out| (out != text, out)));
-    match formatted {
-        Ok((changed, text)) => {
-            if args.check {
-                if changed {
-                    println!("<stdin>");
-                    return Err(Failure::said(Exit::Findings));
-                }
-                return Ok(());
-            }
+    match kcac::fmt::format_bytes(Path::new("<stdin>"), bytes) {
+        Ok((true, _)) if args.check => {
+            println!("<stdin>");
+            Err(Failure::said(Exit::Findings))
+        }
+        Ok(_) if args.check => Ok(()),
+        Ok((_, text)) => {
             let mut out = std::io::stdout().lock();
-            if out
-                .write_all(text.as_bytes())
-                .and_then(|_| out.flush())
-                .is_err()
-            {
-                return Err(Failure::said(Exit::Usage));
-            }
-            Ok(())
+            (out.write_all(text.as_bytes()).and_then(|_| out.flush()))
+                .map_err(|_| Failure::said(Exit::Usage))
         }
         Err(diags) => {
             diagnostics::emit(&diags, args.format);

@@ -70,6 +70,50 @@ impl Failure {
     }
 }
 
+/// A library error that knows whether it is a usage or I/O problem (exit 2) or a finding
+/// about the input (exit 1); `?` turns it into a [`Failure`] with its message.
+pub trait Classified: std::fmt::Display {
+    fn usage_or_io(&self) -> bool;
+}
+
+impl<E: Classified> From<E> for Failure {
+    fn from(e: E) -> Failure {
+        Failure::new(Exit::usage_or_findings(e.usage_or_io()), e)
+    }
+}
+
+macro_rules! classified {
+    ($($t:ty => |$e:ident| $usage:expr;)*) => {
+        $(impl Classified for $t {
+            fn usage_or_io(&self) -> bool {
+                let $e = self;
+                $usage
+            }
+        })*
+    };
+}
+
+classified! {
+    kcac::run::RunError => |e| e.is_usage_or_io();
+    kcac::run::trace::TraceError => |e| e.is_io();
+    kcac::run::rollout::RolloutError => |e| matches!(e, kcac::run::rollout::RolloutError::Consumer(_));
+    kcac::render::front::RenderError => |e| e.is_usage_or_io();
+    kcac::render::report::ReportRenderError => |e| e.is_usage_or_io();
+    kcac::fit::FitError => |e| e.is_usage_or_io();
+    kcac::sweep::PrepareError => |e| e.is_usage_or_io();
+    kcac::plan::PlanLoadError => |e| e.kind == kcac::plan::PlanLoadErrorKind::Io;
+}
+
+/// A `--threshold`: a fraction of episodes solved, 0 to 1.
+pub fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
+        _ => Err(format!(
+            "`{s}` is not a fraction of episodes solved (0 to 1)"
+        )),
+    }
+}
+
 /// Print what a failure has left to say, as `error: ...` on stderr, and give its exit code.
 pub fn finish(outcome: Outcome) -> ExitCode {
     match outcome {

@@ -1,11 +1,11 @@
 //! `kcacc plan`, `explain`, `similarity` and `generate`: arguments, one library call each
 //! (`kcac::plan`), and where the text goes.
 
-use super::{Exit, Failure, Outcome};
+use super::{diagnostics, Exit, Failure, Outcome};
 use kcac::analysis::similarity::Metric;
-use kcac::plan::explain::{explain, similarity_json, similarity_table, vectors_of_plan};
+use kcac::plan::explain::{explain, similarity_json, similarity_table};
 use kcac::plan::generated::{self, generate_curriculum, GenerateFailure, GenerateQuery};
-use kcac::plan::{self, CompileFailure, Loaded, Plan, PlanSourceError};
+use kcac::plan::{self, CompileFailure, Plan, PlanSourceError};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -113,67 +113,41 @@ pub struct GenerateArgs {
     pub output: Option<PathBuf>,
 }
 
-// ---------------------------------------------------------------------------------------
-// Shared helpers
-
-/// Render a compile failure's diagnostics; the exit code: 2 for an unreadable root file, 1
-/// for input with errors.
+/// Render a compile failure's diagnostics; exit 2 for an unreadable root file, 1 for input
+/// with errors (a failure without an error diagnostic still says what went wrong).
 fn compile_failure(f: &CompileFailure) -> Failure {
-    super::diagnostics::emit(f.diagnostics(), super::diagnostics::Format::Human);
-    // A failure without an error diagnostic still says what went wrong.
+    diagnostics::emit(f.diagnostics(), diagnostics::Format::Human);
     let said = f.diagnostics().iter().any(|d| d.is_error());
-    let code = if f.is_io() {
-        Exit::Usage
-    } else {
-        Exit::Findings
-    };
     Failure {
-        code,
+        code: Exit::usage_or_findings(f.is_io()),
         message: (!said).then(|| f.to_string()),
     }
 }
 
-fn load(path: &Path) -> Result<Loaded, Failure> {
-    let l = plan::load_compilation(path).map_err(|f| compile_failure(&f))?;
-    super::diagnostics::emit(&l.warnings, super::diagnostics::Format::Human);
-    Ok(l)
-}
-
-fn is_json(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-}
-
-/// The plan of `path` for the commands that take a `.kcac` file or a plan `.json` (plan
-/// JSON is loaded and validated, a `.kcac` file compiled); failures are rendered here, and
-/// the exit code is 2 for unreadable input, 1 for input with errors.
-pub fn plan_source(path: &Path, curriculum: Option<&str>) -> Result<Plan, Failure> {
-    plan::plan_from_path(path, curriculum).map_err(|e| match e {
+fn source_failure(e: PlanSourceError) -> Failure {
+    match e {
         PlanSourceError::Compile(f) => compile_failure(&f),
-        PlanSourceError::Load(e) => {
-            let code = if e.kind == plan::PlanLoadErrorKind::Io {
-                Exit::Usage
-            } else {
-                Exit::Findings
-            };
-            Failure::new(code, e)
-        }
-    })
+        PlanSourceError::Load(e) => e.into(),
+    }
 }
 
+/// The plan of a `.kcac` file (compiled) or a plan `.json` (loaded and validated), for every
+/// command that takes either; failures are rendered here.
+pub fn plan_source(path: &Path, curriculum: Option<&str>) -> Result<Plan, Failure> {
+    plan::plan_from_path(path, curriculum).map_err(source_failure)
+}
+
+/// Standard output, or the file (written atomically).
 fn write_output(path: Option<&Path>, text: &str) -> Outcome {
     match path {
         None => {
             print!("{text}");
             Ok(())
         }
-        Some(p) => std::fs::write(p, text)
+        Some(p) => kcac::atomic::write(p, text.as_bytes())
             .map_err(|e| Failure::usage(format!("cannot write {}: {e}", p.display()))),
     }
 }
-
-// ---------------------------------------------------------------------------------------
-// Commands
 
 pub fn run_plan(a: PlanArgs) -> Outcome {
     let plan = plan_source(&a.file, a.curriculum.as_deref())?;
@@ -184,11 +158,10 @@ pub fn run_plan(a: PlanArgs) -> Outcome {
         } else {
             format!("curriculum `{}`", plan.curriculum)
         };
+        let (stages, tasks) = (plan.stages.len(), plan.tasks.len());
         eprintln!(
-            "wrote {} ({what}, {} stage(s), {} task(s))",
-            out.display(),
-            plan.stages.len(),
-            plan.tasks.len()
+            "wrote {} ({what}, {stages} stage(s), {tasks} task(s))",
+            out.display()
         );
     }
     Ok(())
@@ -197,9 +170,9 @@ pub fn run_plan(a: PlanArgs) -> Outcome {
 pub fn run_explain(a: ExplainArgs) -> Outcome {
     let plan = plan_source(&a.file, a.curriculum.as_deref())?;
     if plan.stages.is_empty() {
+        let file = a.file.display();
         return Err(Failure::findings(format!(
-            "{} declares no curriculum to explain",
-            a.file.display()
+            "{file} declares no curriculum to explain"
         )));
     }
     print!("{}", explain(&plan));
@@ -207,11 +180,8 @@ pub fn run_explain(a: ExplainArgs) -> Outcome {
 }
 
 pub fn run_similarity(a: SimilarityArgs) -> Outcome {
-    let tv = if is_json(&a.file) {
-        vectors_of_plan(&plan_source(&a.file, None)?)
-    } else {
-        load(&a.file)?.compilation.vectors()
-    };
+    let (tv, warnings) = plan::vectors_from_path(&a.file).map_err(source_failure)?;
+    diagnostics::emit(&warnings, diagnostics::Format::Human);
     let metric = Metric::from(a.metric);
     let matrix = tv.matrix(metric);
     print!(
@@ -225,7 +195,8 @@ pub fn run_similarity(a: SimilarityArgs) -> Outcome {
 }
 
 pub fn run_generate(a: GenerateArgs) -> Outcome {
-    let loaded = load(&a.file)?;
+    let loaded = plan::load_compilation(&a.file).map_err(|f| compile_failure(&f))?;
+    diagnostics::emit(&loaded.warnings, diagnostics::Format::Human);
     let query = GenerateQuery {
         file: a.file.clone(),
         block: a.name,
@@ -248,10 +219,9 @@ pub fn run_generate(a: GenerateArgs) -> Outcome {
         return Ok(());
     };
     // With the emitted text on stdout, the table goes to stderr.
-    if a.output.is_some() {
-        print!("{}", out.table);
-    } else {
-        eprint!("{}", out.table);
+    match &a.output {
+        Some(_) => print!("{}", out.table),
+        None => eprint!("{}", out.table),
     }
     write_output(a.output.as_deref(), &emitted.text)?;
     if let Some(path) = &a.output {

@@ -2,7 +2,7 @@
 //! a policy, or read from a `kcacc sim --trace` file.
 
 use super::sim::{parse_policy, PolicyArg, Script};
-use super::{Exit, Failure, Outcome};
+use super::{Failure, Outcome};
 use kcac::render::{self, Outputs, RenderOptions};
 use std::path::PathBuf;
 
@@ -91,21 +91,12 @@ pub fn run(args: Args) -> Outcome {
             &opts,
         )
     };
-    let r = result.map_err(|e| Failure::new(Exit::usage_or_findings(e.is_usage_or_io()), e))?;
-    {
-        {
-            println!(
-                "wrote {} ({} steps, {} frames, {} bytes){}",
-                r.gif.display(),
-                r.steps,
-                r.frames,
-                r.gif_bytes,
-                match (&args.frames, r.stills.len()) {
-                    (Some(dir), n) => format!(" and {n} PNG stills in {}", dir.display()),
-                    _ => String::new(),
-                }
-            );
-        }
-    }
+    let r = result?;
+    let stills = match &args.frames {
+        Some(dir) => format!(" and {} PNG stills in {}", r.stills.len(), dir.display()),
+        None => String::new(),
+    };
+    let (gif, steps, frames, bytes) = (r.gif.display(), r.steps, r.frames, r.gif_bytes);
+    println!("wrote {gif} ({steps} steps, {frames} frames, {bytes} bytes){stills}");
     Ok(())
 }

@@ -3,9 +3,9 @@
 //! `summary.md`, printed) from run directories. A sweep directory (`kcacc sweep --local` or
 //! `--slurm`) stands for its grid points.
 
-use super::{Exit, Failure, Outcome};
+use super::{Failure, Outcome};
 use kcac::report::{self, Band, ReportOptions};
-use kcac::sweep::layout::SweepDir;
+use kcac::sweep::layout::report_inputs;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -35,7 +35,7 @@ pub struct Args {
         long,
         value_name = "FRACTION",
         default_value_t = report::DEFAULT_THRESHOLD,
-        value_parser = fraction
+        value_parser = super::fraction
     )]
     pub threshold: f64,
     /// The run the others are compared against in the claim lines: its label (as in the
@@ -71,56 +71,15 @@ fn budget(s: &str) -> Result<u64, String> {
     }
 }
 
-fn fraction(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
-        _ => Err(format!(
-            "`{s}` is not a fraction of episodes solved (0 to 1)"
-        )),
-    }
-}
-
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum BandArg {
     Std,
     Minmax,
 }
 
-/// The run directories behind the inputs: a sweep directory gives its grid points' views.
-fn run_dirs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
-    let mut dirs = Vec::new();
-    for input in inputs {
-        let sweep = SweepDir::new(input);
-        if !sweep.manifest_path().is_file() {
-            dirs.push(input.clone());
-            continue;
-        }
-        let manifest = sweep.read_manifest().map_err(|e| e.to_string())?;
-        let points: Vec<PathBuf> = manifest
-            .points
-            .iter()
-            .map(|p| input.join(&p.dir))
-            .filter(|d| d.is_dir())
-            .collect();
-        if points.is_empty() {
-            return Err(format!(
-                "{}: sweep `{}` has no grid point directories yet (run it with `kcacc sweep \
-                 ... --local` or on Slurm first)",
-                input.display(),
-                manifest.sweep
-            ));
-        }
-        dirs.extend(points);
-    }
-    Ok(dirs)
-}
-
 pub fn run(args: Args) -> Outcome {
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| report::default_out(&args.runs));
-    let runs = run_dirs(&args.runs).map_err(Failure::usage)?;
+    let out = (args.out.clone()).unwrap_or_else(|| report::default_out(&args.runs));
+    let runs = report_inputs(&args.runs).map_err(Failure::usage)?;
     let opts = ReportOptions {
         out: out.clone(),
         window: args.window,
@@ -135,26 +94,15 @@ pub fn run(args: Args) -> Outcome {
         merge_seeds: args.merge_seeds,
         budgets: args.budgets.clone(),
     };
-    let r = kcac::render::report::report_with_episodes(&runs, &opts, !args.no_render)
-        .map_err(|e| Failure::new(Exit::usage_or_findings(e.is_usage_or_io()), &e))?;
-    {
-        {
-            println!("{}", r.markdown);
-            let names: Vec<String> = r
-                .files
-                .iter()
-                .map(|f| {
-                    f.file_name()
-                        .map(|n| n.to_string_lossy().to_string())
-                        .unwrap_or_default()
-                })
-                .collect();
-            eprintln!(
-                "kcacc report: wrote {} in {}",
-                names.join(", "),
-                out.display()
-            );
-        }
-    }
+    let r = kcac::render::report::report_with_episodes(&runs, &opts, !args.no_render)?;
+    println!("{}", r.markdown);
+    let names: Vec<String> = (r.files.iter())
+        .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().to_string()))
+        .collect();
+    eprintln!(
+        "kcacc report: wrote {} in {}",
+        names.join(", "),
+        out.display()
+    );
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! [--window W] [--budget N] [--edges E,...] [--name NAME] [--format kcac|json] [--out FILE]`:
 //! the rules M fitted from sweeps' results (`kcac::fit`), printed or written.
 
-use super::{Exit, Failure, Outcome};
+use super::Outcome;
 use kcac::fit::{self, FitOptions, Format, Objective};
 use std::path::PathBuf;
 
@@ -29,7 +29,7 @@ pub struct FitArgs {
     pub objective: ObjectiveArg,
     /// For total_to_threshold: the fraction of the last WINDOW target-stage episodes solved
     /// that counts as reaching the threshold.
-    #[arg(long, value_name = "FRACTION", default_value_t = fit::DEFAULT_THRESHOLD, value_parser = fraction)]
+    #[arg(long, value_name = "FRACTION", default_value_t = fit::DEFAULT_THRESHOLD, value_parser = super::fraction)]
     pub threshold: f64,
     /// Episodes of the moving window behind the threshold and `final` [default: the target
     /// stage's success window, else 10].
@@ -68,15 +68,6 @@ pub enum FormatArg {
     Json,
 }
 
-fn fraction(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
-        _ => Err(format!(
-            "`{s}` is not a fraction of episodes solved (0 to 1)"
-        )),
-    }
-}
-
 pub fn run(a: Args) -> Outcome {
     match a.command {
         RulesCommand::Fit(f) => run_fit(f),
@@ -100,23 +91,16 @@ fn run_fit(a: FitArgs) -> Outcome {
         FormatArg::Kcac => Format::Kcac,
         FormatArg::Json => Format::Json,
     };
-    let done = fit::fit_rules(&a.sweeps, &opts, format, a.out.as_deref())
-        .map_err(|e| Failure::new(Exit::usage_or_findings(e.is_usage_or_io()), e))?;
-    {
-        {
-            for w in &done.fit.warnings {
-                eprintln!("warning: {w}");
-            }
-            match &done.written {
-                Some(path) => eprintln!(
-                    "wrote rules `{}` ({} arms) to {}",
-                    done.fit.name,
-                    done.fit.bands.len(),
-                    path.display()
-                ),
-                None => print!("{}", done.text),
-            }
+    let done = fit::fit_rules(&a.sweeps, &opts, format, a.out.as_deref())?;
+    for w in &done.fit.warnings {
+        eprintln!("warning: {w}");
+    }
+    match &done.written {
+        Some(path) => {
+            let (name, arms) = (&done.fit.name, done.fit.bands.len());
+            eprintln!("wrote rules `{name}` ({arms} arms) to {}", path.display())
         }
+        None => print!("{}", done.text),
     }
     Ok(())
 }

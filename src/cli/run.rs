@@ -2,10 +2,11 @@
 //! directory; Ctrl-C checkpoints and stops, `--resume` continues.
 
 use super::{Exit, Failure, Outcome};
-use kcac::plan::{Plan, RunnablePlan};
+use kcac::plan::RunnablePlan;
 use kcac::run::backends::{self, SacAgent};
 use kcac::run::{
-    self, Agent, AgentError, CheckpointEvery, Progress, RunOptions, SeedOutcome, StopAt, StopFlag,
+    self, Agent, AgentError, CheckpointEvery, Ending, Progress, RunDir, RunOptions, StopAt,
+    StopFlag,
 };
 use std::path::{Path, PathBuf};
 
@@ -40,7 +41,7 @@ pub struct Args {
     pub device: DeviceArg,
     /// Checkpoint every N episodes (`20`) or every so many minutes (`5m`), besides stage ends
     /// and interruptions.
-    #[arg(long, value_name = "N|Mm", default_value = "5m", value_parser = parse_every)]
+    #[arg(long, value_name = "N|Mm", default_value = "5m", value_parser = str::parse::<CheckpointEvery>)]
     pub checkpoint_every: CheckpointEvery,
     /// No progress display.
     #[arg(long, short)]
@@ -56,53 +57,17 @@ pub enum DeviceArg {
     Cuda,
 }
 
-fn parse_every(s: &str) -> Result<CheckpointEvery, String> {
-    let bad = || format!("`{s}`: expected a number of episodes (`20`) or minutes (`5m`)");
-    if let Some(m) = s.strip_suffix('m') {
-        let minutes: f64 = m.trim().parse().map_err(|_| bad())?;
-        if !(minutes > 0.0 && minutes.is_finite()) {
-            return Err(bad());
-        }
-        Ok(CheckpointEvery::Seconds(minutes * 60.0))
-    } else {
-        let n: u32 = s.trim().parse().map_err(|_| bad())?;
-        if n == 0 {
-            return Err(bad());
-        }
-        Ok(CheckpointEvery::Episodes(n))
-    }
-}
-
-/// The plan to run and, when FILE is a run directory, that directory.
-fn load_input(args: &Args) -> Result<(Plan, Option<PathBuf>), Failure> {
-    let (path, run_dir) = if args.file.is_dir() {
-        let plan = args.file.join(run::PLAN_JSON);
-        if !plan.exists() {
-            return Err(Failure::usage(format!(
-                "{} is a directory without a plan.json (not a kcacc run directory)",
-                args.file.display()
-            )));
-        }
-        (plan, Some(args.file.clone()))
-    } else {
-        (args.file.clone(), None)
-    };
-    let plan = super::plan::plan_source(&path, args.curriculum.as_deref())?;
-    Ok((plan, run_dir))
-}
-
 pub fn run(args: Args) -> Outcome {
-    let (mut plan, run_dir) = load_input(&args)?;
+    let (plan_path, run_dir) = RunDir::of_input(&args.file).map_err(Failure::usage)?;
+    let mut plan = super::plan::plan_source(&plan_path, args.curriculum.as_deref())?;
     if let Some(n) = args.seeds {
         plan.seeds = (0..n).collect();
     }
     if let Some(s) = args.seed {
         plan.seeds = vec![s];
     }
-    let out = args
-        .out
-        .clone()
-        .or(run_dir)
+    let out = (args.out.clone())
+        .or(run_dir.map(|d| d.root().to_path_buf()))
         .unwrap_or_else(|| Path::new("runs").join(&plan.curriculum));
     let device = backends::device(match args.device {
         DeviceArg::Cpu => "cpu",
@@ -138,8 +103,8 @@ pub fn run(args: Args) -> Outcome {
           -> Result<Box<dyn Agent>, AgentError> {
         Ok(Box::new(SacAgent::new(obs, act, config, seed, &device)?))
     };
-    let stages: Vec<&str> = plan.stages.iter().map(|s| s.task.as_str()).collect();
     if !args.quiet {
+        let stages: Vec<&str> = plan.stages.iter().map(|s| s.task.as_str()).collect();
         eprintln!(
             "kcacc run: curriculum `{}` ({}), seeds {:?} -> {}",
             plan.curriculum,
@@ -148,78 +113,15 @@ pub fn run(args: Args) -> Outcome {
             out.display()
         );
     }
-    let plan = RunnablePlan::new(plan).map_err(|e| Failure::findings(run::RunError::from(e)))?;
-    let summary = run::run(&plan, &agents, &backends::task_env, &opts).map_err(|e| {
-        let code = match e {
-            run::RunError::EnvSetup { .. } | run::RunError::Plan(_) => Exit::Findings,
-            _ => Exit::Usage,
-        };
-        Failure::new(code, e)
-    })?;
-    let mut failed = false;
-    for (seed, outcome) in &summary.seeds {
-        let line = match outcome {
-            SeedOutcome::Finished { episodes, env_steps, elapsed_s } => format!(
-                "seed {seed}: finished, {episodes} episodes, {env_steps} env steps, {}",
-                kcac::report::duration(*elapsed_s)
-            ),
-            SeedOutcome::AlreadyFinished => format!("seed {seed}: already finished"),
-            SeedOutcome::Interrupted { episodes, env_steps } => format!(
-                "seed {seed}: interrupted after {episodes} episodes ({env_steps} env steps), checkpoint written"
-            ),
-            SeedOutcome::NotStarted => format!("seed {seed}: not started"),
-            SeedOutcome::Failed(e) => {
-                failed = true;
-                match previous_checkpoint_hint(e) {
-                    Some(help) => format!("seed {seed}: FAILED: {e}\n  help: {help}"),
-                    None => format!("seed {seed}: FAILED: {e}"),
-                }
-            }
-        };
+    let plan = RunnablePlan::new(plan).map_err(run::RunError::from)?;
+    let summary = run::run(&plan, &agents, &backends::task_env, &opts)?;
+    for line in summary.seed_lines() {
         progress.println(&line);
     }
-    let dir = shell_word(&out.display().to_string());
-    if failed {
-        eprintln!(
-            "kcacc run: once the error above is dealt with, `kcacc run {dir} --resume` continues \
-             the seeds that did not finish (`--force` starts the run over)"
-        );
-    } else if summary.interrupted() {
-        eprintln!("kcacc run: to continue: kcacc run {dir} --resume");
+    eprintln!("{}", summary.closing_line(&out));
+    match summary.ending() {
+        Ending::Done => Ok(()),
+        Ending::Interrupted => Err(Failure::said(Exit::Interrupted)),
+        Ending::Failed => Err(Failure::said(Exit::Findings)),
     }
-    if failed {
-        Err(Failure::said(Exit::Findings))
-    } else if summary.interrupted() {
-        Err(Failure::said(Exit::Interrupted))
-    } else {
-        eprintln!(
-            "kcacc run: done; logs in {} (plots: kcacc report {dir})",
-            out.display()
-        );
-        Ok(())
-    }
-}
-
-/// When the newest checkpoint cannot be used but the one before it is there, how to resume
-/// from that one (kcacc never drops a checkpoint by itself: the user decides).
-fn previous_checkpoint_hint(e: &run::RunError) -> Option<String> {
-    let run::RunError::Resume { dir, .. } = e else {
-        return None;
-    };
-    let (latest, previous) = (run::latest_dir(dir), run::previous_dir(dir));
-    if !latest.exists() || !previous.join(run::STATE_JSON).is_file() {
-        return None;
-    }
-    let latest = shell_word(&latest.display().to_string());
-    Some(format!(
-        "the checkpoint before it is in {}; to resume from that one, move the newest aside \
-         (`mv {latest} {latest}.bad`) and run --resume again: the logs are cut back to it and \
-         the episodes after it are trained again, identically",
-        previous.display()
-    ))
-}
-
-/// Quote a path for a shell command line when it needs it.
-fn shell_word(s: &str) -> String {
-    shlex::try_quote(s).map_or_else(|_| s.to_string(), |q| q.into_owned())
 }

@@ -1,13 +1,10 @@
 //! `kcacc sim`: one episode of a plan task in the built-in simulator with a fixed policy:
 //! scripted, random, zero, or a trained one from a run's weights file.
 
-use super::{Exit, Failure, Outcome};
+use super::Outcome;
 use clap::ValueEnum;
-use kcac::render::{self, Outputs, RenderOptions};
-use kcac::reward::overlap_fraction;
-use kcac::run::rollout::{self, RolloutError};
-use kcac::run::task_env::TaskEnv;
-use kcac::run::trace::{TraceError, TraceRecord, TraceWriter};
+use kcac::render::front::{sim_episode, SimRequest};
+use kcac::run::rollout;
 use kcac::sim::ScriptGoal;
 use std::path::PathBuf;
 
@@ -49,21 +46,15 @@ pub fn parse_policy(s: &str) -> Result<PolicyArg, String> {
     if let Ok(p) = Policy::from_str(s, true) {
         return Ok(PolicyArg::Named(p));
     }
-    let path = PathBuf::from(s);
-    let file = if path.is_dir() {
-        path.join(kcac::run::backends::STAGE_WEIGHTS)
-    } else {
-        path
-    };
-    if file.is_file() {
-        Ok(PolicyArg::Weights(file))
-    } else {
-        Err(format!(
-            "`{s}` is neither scripted, random, zero nor a weights file (a stage's \
-             `{}` or its checkpoint directory)",
-            kcac::run::backends::STAGE_WEIGHTS
-        ))
-    }
+    rollout::weights_file(std::path::Path::new(s))
+        .map(PolicyArg::Weights)
+        .ok_or_else(|| {
+            format!(
+                "`{s}` is neither scripted, random, zero nor a weights file (a stage's \
+                 `{}` or its checkpoint directory)",
+                kcac::run::backends::STAGE_WEIGHTS
+            )
+        })
 }
 
 #[derive(clap::Args)]
@@ -99,8 +90,28 @@ pub struct Args {
 
 pub fn run(args: Args) -> Outcome {
     let plan = super::plan::plan_source(&args.file, args.curriculum.as_deref())?;
-    let mut env = TaskEnv::new(&plan, &args.task).map_err(Failure::findings)?;
-    episode(&mut env, &args)
+    let label = match &args.policy {
+        PolicyArg::Named(p) => p
+            .to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_string()),
+        PolicyArg::Weights(path) => path.display().to_string(),
+    };
+    let request = SimRequest {
+        task: &args.task,
+        policy: &policy(&args.policy, args.script),
+        policy_label: &label,
+        seed: args.seed,
+        steps: args.steps,
+        trace: args.trace.as_deref(),
+        render: args.render.as_deref(),
+    };
+    let episode = sim_episode(&plan, &request)?;
+    print!("{}", episode.text);
+    if let Some(r) = episode.rendered {
+        let (gif, frames, bytes) = (r.gif.display(), r.frames, r.gif_bytes);
+        eprintln!("kcacc sim: wrote {gif} ({frames} frames, {bytes} bytes)");
+    }
+    Ok(())
 }
 
 /// The library's policy for the command line's.
@@ -116,105 +127,4 @@ pub fn policy(arg: &PolicyArg, script: Script) -> rollout::Policy {
         PolicyArg::Named(Policy::Hold) => rollout::Policy::Hold,
         PolicyArg::Weights(path) => rollout::Policy::Weights(path.clone()),
     }
-}
-
-fn trace_error(e: TraceError) -> Failure {
-    Failure::new(Exit::usage_or_findings(e.is_io()), e)
-}
-
-fn render_error(e: render::front::RenderError) -> Failure {
-    Failure::new(Exit::usage_or_findings(e.is_usage_or_io()), e)
-}
-
-fn episode(env: &mut TaskEnv, args: &Args) -> Outcome {
-    if let Some(out) = &args.render {
-        render::front::check_output(out).map_err(render_error)?;
-    }
-    let mut trace = match &args.trace {
-        Some(path) => Some(TraceWriter::create(path).map_err(trace_error)?),
-        None => None,
-    };
-    let planned = args
-        .steps
-        .unwrap_or(env.episode_steps())
-        .min(env.episode_steps());
-    let mut recorded: Vec<TraceRecord> = Vec::new();
-    let keep = args.render.is_some();
-    let summary = rollout::rollout(
-        env,
-        &policy(&args.policy, args.script),
-        args.seed,
-        args.steps,
-        |info| {
-            if trace.is_none() && !keep {
-                return Ok(());
-            }
-            let record = TraceRecord::of_step(info, planned);
-            if let Some(w) = trace.as_mut() {
-                w.write(&record).map_err(|e| e.to_string())?;
-            }
-            if keep {
-                recorded.push(record);
-            }
-            Ok(())
-        },
-    )
-    .map_err(|e| {
-        let usage_or_io = matches!(&e, RolloutError::Consumer(_));
-        Failure::new(Exit::usage_or_findings(usage_or_io), e)
-    })?;
-    if let Some(w) = trace {
-        w.finish().map_err(trace_error)?;
-    }
-    let names: Vec<String> = env.component_names().to_vec();
-    let o = env.observables();
-    println!(
-        "task {}  policy {}  seed {}  steps {}  ({:.2} s simulated)",
-        env.task_name(),
-        match &args.policy {
-            PolicyArg::Named(p) => p
-                .to_possible_value()
-                .map_or_else(String::new, |v| v.get_name().to_string()),
-            PolicyArg::Weights(path) => path.display().to_string(),
-        },
-        args.seed,
-        summary.steps,
-        o.time
-    );
-    println!("reward per component (episode sum):");
-    let width = names.iter().map(|n| n.len()).max().unwrap_or(0).max(6);
-    for (n, s) in names.iter().zip(&summary.component_sums) {
-        println!("  {n:<width$}  {s:>12.6}");
-    }
-    println!("  {:<width$}  {:>12.6}", "return", summary.episode_return);
-    println!("final success {:.4}", env.success());
-    println!(
-        "final overlap  block_1/goal_1 {:.4}  block_2/goal_2 {:.4}",
-        overlap_fraction(&o.blocks[0], &o.goals[0]),
-        overlap_fraction(&o.blocks[1], &o.goals[1])
-    );
-    let p = |v: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2]);
-    println!(
-        "final block_1 {}  block_2 {}",
-        p(o.blocks[0].position),
-        p(o.blocks[1].position)
-    );
-    if let Some(phase) = summary.final_phase {
-        println!("scripted phase at the end: {phase:?}");
-    }
-    if let Some(out) = &args.render {
-        let outputs = Outputs {
-            gif: out.clone(),
-            frames: None,
-        };
-        let r = render::write_records(&recorded, &outputs, &RenderOptions::default())
-            .map_err(render_error)?;
-        eprintln!(
-            "kcacc sim: wrote {} ({} frames, {} bytes)",
-            r.gif.display(),
-            r.frames,
-            r.gif_bytes
-        );
-    }
-    Ok(())
 }

@@ -172,6 +172,17 @@ pub struct FmtReport {
 }
 
 impl FmtReport {
+    /// `3 files: 1 changed` (`would change` under `--check`).
+    pub fn tally(&self, mode: Mode) -> String {
+        let n = self.files.len();
+        let verb = match mode {
+            Mode::Check => "would change",
+            Mode::Write => "changed",
+        };
+        let s = if n == 1 { "" } else { "s" };
+        format!("{n} file{s}: {} {verb}", self.changed().count())
+    }
+
     pub fn changed(&self) -> impl Iterator<Item = &Path> {
         self.files
             .iter()
@@ -210,6 +221,14 @@ pub fn read_source(path: &Path) -> Result<Result<String, Vec<Diagnostic>>, Strin
 }
 
 /// UTF-8 text, or the `kcac::io::utf8` diagnostic at the first bad byte.
+/// Standard input for editors: the bytes formatted (only valid syntax is needed), and
+/// whether that changed them.
+pub fn format_bytes(path: &Path, bytes: Vec<u8>) -> Result<(bool, String), Vec<Diagnostic>> {
+    let text = from_bytes(path, bytes)?;
+    let out = format_text(path, &text)?;
+    Ok((out != text, out))
+}
+
 pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<String, Vec<Diagnostic>> {
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();

@@ -175,13 +175,28 @@ impl fmt::Display for PlanSourceError {
 
 impl std::error::Error for PlanSourceError {}
 
+/// The tasks' presence vectors of a `.kcac` file (with its warnings) or of a plan `.json`
+/// (no warnings).
+pub fn vectors_from_path(
+    path: &Path,
+) -> Result<(crate::analysis::similarity::TaskVectors, Vec<Diagnostic>), PlanSourceError> {
+    if is_json(path) {
+        let plan = plan_from_path(path, None)?;
+        return Ok((super::explain::vectors_of_plan(&plan), Vec::new()));
+    }
+    let loaded = load_compilation(path).map_err(PlanSourceError::Compile)?;
+    Ok((loaded.compilation.vectors(), loaded.warnings))
+}
+
+fn is_json(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+}
+
 /// By extension: `.json` is a plan, anything else is `.kcac` source. For a plan,
 /// `curriculum` (when given) must be the one it holds.
 pub fn plan_from_path(path: &Path, curriculum: Option<&str>) -> Result<Plan, PlanSourceError> {
-    let is_json = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    if !is_json {
+    if !is_json(path) {
         return compile_file(path, curriculum).map_err(PlanSourceError::Compile);
     }
     let plan = load_plan(path).map_err(PlanSourceError::Load)?;

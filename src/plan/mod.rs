@@ -19,7 +19,8 @@ pub use compilation::{
     benchmark_scene, normalize, ordered_placements, scene, sha256_of, BuildError, Compilation,
 };
 pub use front::{
-    compile_file, load_compilation, plan_from_path, CompileFailure, Loaded, PlanSourceError,
+    compile_file, load_compilation, plan_from_path, vectors_from_path, CompileFailure, Loaded,
+    PlanSourceError,
 };
 pub use ir::*;
 pub use load::{

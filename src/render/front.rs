@@ -43,6 +43,8 @@ impl RenderError {
             RenderError::Io { .. } | RenderError::MissingDirectory { .. } => true,
             RenderError::Options(_) => true,
             RenderError::Trace(t) => t.is_io(),
+            // The step consumer failed: a trace that could not be written.
+            RenderError::Rollout(RolloutError::Consumer(_)) => true,
             _ => false,
         }
     }
@@ -138,12 +140,7 @@ fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> RenderE
 
 /// Write `bytes` to `path` through a temporary file in the same directory.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
-    let tmp = trace::temp_path(path);
-    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    written.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io("write", path)(e)
-    })
+    crate::atomic::write(path, bytes).map_err(io("write", path))
 }
 
 /// Render an episode's records (from a trace file or recorded in memory: the same records
@@ -248,4 +245,118 @@ pub fn render_episode(
     check_outputs(out)?;
     let records = record_episode(plan, task, policy, seed, steps)?;
     write_records(&records, out, opts)
+}
+
+/// `kcacc sim`: what to run and where its records go.
+#[derive(Debug, Clone)]
+pub struct SimRequest<'a> {
+    pub task: &'a str,
+    pub policy: &'a Policy,
+    /// How the summary names the policy (`scripted`, a weights path, ...).
+    pub policy_label: &'a str,
+    pub seed: u64,
+    pub steps: Option<u32>,
+    /// One JSON line per control step (docs/render.md: the trace).
+    pub trace: Option<&'a Path>,
+    /// The episode as an animated GIF.
+    pub render: Option<&'a Path>,
+}
+
+/// What `kcacc sim` did: the summary table for people, and the animation when asked.
+#[derive(Debug, Clone)]
+pub struct SimEpisode {
+    pub summary: rollout::RolloutSummary,
+    pub text: String,
+    pub rendered: Option<Rendered>,
+}
+
+/// One episode of a plan's task with a fixed policy, its trace written as it runs and its
+/// animation after; the outputs are checked before the episode starts.
+pub fn sim_episode(plan: &Plan, req: &SimRequest<'_>) -> Result<SimEpisode, RenderError> {
+    use std::fmt::Write;
+    let mut env = TaskEnv::new(plan, req.task).map_err(RenderError::Setup)?;
+    if let Some(out) = req.render {
+        check_output(out)?;
+    }
+    let mut writer = req.trace.map(trace::TraceWriter::create).transpose()?;
+    let planned = req
+        .steps
+        .unwrap_or(env.episode_steps())
+        .min(env.episode_steps());
+    let mut recorded: Vec<TraceRecord> = Vec::new();
+    let summary = rollout::rollout(&mut env, req.policy, req.seed, req.steps, |info| {
+        if writer.is_none() && req.render.is_none() {
+            return Ok(());
+        }
+        let record = TraceRecord::of_step(info, planned);
+        if let Some(w) = writer.as_mut() {
+            w.write(&record).map_err(|e| e.to_string())?;
+        }
+        if req.render.is_some() {
+            recorded.push(record);
+        }
+        Ok(())
+    })?;
+    if let Some(w) = writer {
+        w.finish()?;
+    }
+    let o = env.observables();
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "task {}  policy {}  seed {}  steps {}  ({:.2} s simulated)",
+        env.task_name(),
+        req.policy_label,
+        req.seed,
+        summary.steps,
+        o.time
+    );
+    t.push_str("reward per component (episode sum):\n");
+    let names = env.component_names();
+    let width = names.iter().map(|n| n.len()).max().unwrap_or(0).max(6);
+    for (n, s) in names.iter().zip(&summary.component_sums) {
+        let _ = writeln!(t, "  {n:<width$}  {s:>12.6}");
+    }
+    let _ = writeln!(
+        t,
+        "  {:<width$}  {:>12.6}",
+        "return", summary.episode_return
+    );
+    let _ = writeln!(t, "final success {:.4}", env.success());
+    let overlap = |k: usize| crate::reward::overlap_fraction(&o.blocks[k], &o.goals[k]);
+    let _ = writeln!(
+        t,
+        "final overlap  block_1/goal_1 {:.4}  block_2/goal_2 {:.4}",
+        overlap(0),
+        overlap(1)
+    );
+    let p = |v: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2]);
+    let _ = writeln!(
+        t,
+        "final block_1 {}  block_2 {}",
+        p(o.blocks[0].position),
+        p(o.blocks[1].position)
+    );
+    if let Some(phase) = summary.final_phase {
+        let _ = writeln!(t, "scripted phase at the end: {phase:?}");
+    }
+    let rendered = match req.render {
+        Some(gif) => {
+            let outputs = Outputs {
+                gif: gif.to_path_buf(),
+                frames: None,
+            };
+            Some(write_records(
+                &recorded,
+                &outputs,
+                &RenderOptions::default(),
+            )?)
+        }
+        None => None,
+    };
+    Ok(SimEpisode {
+        summary,
+        text: t,
+        rendered,
+    })
 }

@@ -15,6 +15,7 @@ pub mod stats;
 mod summary;
 mod table;
 
+pub use crate::text::duration;
 pub use compare::{
     arm_stats, claim, claims, difference, episodes_difference, ArmStats, Claim, Difference,
 };
@@ -26,7 +27,6 @@ pub use plot::{Curve, Figure};
 pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
 pub use stats::{Interval, Verdict};
 pub use summary::{first_reaching, solved, summarize, CurriculumSummary, MeanStd, SeedSummary};
-pub use table::duration;
 
 pub use crate::plan::Metric;
 

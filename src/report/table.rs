@@ -7,6 +7,7 @@ use super::learnability::{Censored, Learnability, RECENT_EVALS};
 use super::read::RunData;
 use super::stats::{self, Interval};
 use super::summary::{CurriculumSummary, MeanStd};
+use crate::text::duration;
 use std::fmt::Write;
 
 fn episodes(m: &Option<MeanStd>) -> String {
@@ -30,22 +31,6 @@ fn fraction(m: &Option<MeanStd>) -> String {
         None => "—".into(),
         Some(m) if m.n == 1 => format!("{:.3}", m.mean),
         Some(m) => format!("{:.3} ± {:.3}", m.mean, m.std),
-    }
-}
-
-/// `1h 02m`, `3m 12s`, `45.2s`.
-pub fn duration(seconds: f64) -> String {
-    let s = seconds.max(0.0);
-    if s < 60.0 {
-        format!("{s:.1}s")
-    } else if s < 3600.0 {
-        format!("{}m {:02}s", (s / 60.0) as u64, (s % 60.0) as u64)
-    } else {
-        format!(
-            "{}h {:02}m",
-            (s / 3600.0) as u64,
-            ((s % 3600.0) / 60.0) as u64
-        )
     }
 }
 
@@ -442,13 +427,6 @@ pub fn markdown(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn durations_read_well() {
-        assert_eq!(duration(45.24), "45.2s");
-        assert_eq!(duration(192.0), "3m 12s");
-        assert_eq!(duration(3725.0), "1h 02m");
-    }
 
     #[test]
     fn budgets_and_censored_figures_read_well() {

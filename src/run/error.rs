@@ -57,6 +57,11 @@ pub enum RunError {
 }
 
 impl RunError {
+    /// A problem with the command or the machine (exit 2), not with the plan (exit 1).
+    pub fn is_usage_or_io(&self) -> bool {
+        !matches!(self, RunError::EnvSetup { .. } | RunError::Plan(_))
+    }
+
     pub(crate) fn io(op: &'static str, path: impl Into<PathBuf>, source: io::Error) -> RunError {
         RunError::Io {
             op,

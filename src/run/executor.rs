@@ -38,6 +38,27 @@ pub enum CheckpointEvery {
     Seconds(f64),
 }
 
+impl std::str::FromStr for CheckpointEvery {
+    type Err = String;
+
+    /// `20` (episodes) or `5m` (minutes).
+    fn from_str(s: &str) -> Result<CheckpointEvery, String> {
+        let bad = || format!("`{s}`: expected a number of episodes (`20`) or minutes (`5m`)");
+        if let Some(m) = s.strip_suffix('m') {
+            let minutes: f64 = m.trim().parse().map_err(|_| bad())?;
+            if !(minutes > 0.0 && minutes.is_finite()) {
+                return Err(bad());
+            }
+            Ok(CheckpointEvery::Seconds(minutes * 60.0))
+        } else {
+            match s.trim().parse::<u32>() {
+                Ok(n) if n > 0 => Ok(CheckpointEvery::Episodes(n)),
+                _ => Err(bad()),
+            }
+        }
+    }
+}
+
 /// Request a stop (as Ctrl-C would) when a seed reaches this many training environment
 /// steps; used by tests and by the CLI's hidden `--stop-after-steps` to exercise interrupt
 /// and resume. With `in_evaluation`, the stop comes at the first evaluation step after that

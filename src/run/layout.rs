@@ -68,6 +68,24 @@ impl RunDir {
         RunDir { root: root.into() }
     }
 
+    /// `kcacc run INPUT`: a directory is a run directory to continue (its plan.json is the
+    /// plan), anything else is a plan or curriculum file. The plan's path, and the run
+    /// directory when INPUT is one.
+    pub fn of_input(input: &Path) -> Result<(PathBuf, Option<RunDir>), String> {
+        if !input.is_dir() {
+            return Ok((input.to_path_buf(), None));
+        }
+        let dir = RunDir::new(input);
+        let plan = dir.plan_path();
+        if !plan.exists() {
+            return Err(format!(
+                "{} is a directory without a plan.json (not a kcacc run directory)",
+                input.display()
+            ));
+        }
+        Ok((plan, Some(dir)))
+    }
+
     pub fn root(&self) -> &Path {
         &self.root
     }

@@ -31,6 +31,7 @@ pub mod executor;
 mod files;
 mod layout;
 mod logs;
+mod outcome;
 mod params;
 mod progress;
 pub mod rollout;
@@ -56,6 +57,7 @@ pub use logs::{
     component_column, episode_columns, episodes_header, eval_columns, evals_header, read_episodes,
     read_evals, Ended, EpisodeLog, EpisodeRow, EvalRow, LogReadError, EPISODE_TIMING_COLUMNS,
 };
+pub use outcome::Ending;
 pub use params::sac_config;
 pub use progress::Progress;
 pub use seeds::{episode_seed, eval_seed};

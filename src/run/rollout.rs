@@ -26,6 +26,17 @@ pub enum Policy {
     Weights(PathBuf),
 }
 
+/// A trained policy's weights file named by a user: a stage's `weights.safetensors`, or the
+/// stage checkpoint directory that holds one. `None`: no such file.
+pub fn weights_file(path: &Path) -> Option<PathBuf> {
+    let file = if path.is_dir() {
+        path.join(super::STAGE_WEIGHTS)
+    } else {
+        path.to_path_buf()
+    };
+    file.is_file().then_some(file)
+}
+
 /// Why an episode could not be run.
 #[derive(Debug, thiserror::Error)]
 pub enum RolloutError {

@@ -232,6 +232,21 @@ pub fn expand(spec: &Sweep, compiler: &dyn PlanCompiler) -> Result<Expansion, Ex
 }
 
 impl Expansion {
+    /// `sweep `NAME`: 6 jobs (3 grid points × 2 seeds)`.
+    pub fn summary(&self) -> String {
+        let points = self.jobs.last().map_or(0, |j| j.point + 1);
+        let s = |n: usize| if n == 1 { "" } else { "s" };
+        format!(
+            "sweep `{}`: {} job{} ({points} grid point{} × {} seed{})",
+            self.sweep,
+            self.jobs.len(),
+            s(self.jobs.len()),
+            s(points),
+            self.seeds.len(),
+            s(self.seeds.len())
+        )
+    }
+
     /// `--list`: one line per job — index, id, seed, axis values.
     pub fn listing(&self) -> String {
         let width = self.jobs.len().saturating_sub(1).to_string().len();

@@ -75,3 +75,43 @@ pub fn load_sweep(path: &Path, name: &str) -> Result<(Program, Sweep), LoadError
     };
     Ok((program, spec))
 }
+
+/// Why a sweep could not be prepared: the file's diagnostics (for the caller to render), no
+/// such sweep (a usage problem), or grid points that make no valid curriculum.
+#[derive(Debug)]
+pub enum PrepareError {
+    Load(LoadError),
+    Expand(super::ExpandError),
+}
+
+impl PrepareError {
+    pub fn is_usage_or_io(&self) -> bool {
+        matches!(self, PrepareError::Load(LoadError::NoSweep { .. }))
+    }
+}
+
+impl fmt::Display for PrepareError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PrepareError::Load(e) => e.fmt(f),
+            PrepareError::Expand(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for PrepareError {}
+
+/// The front door: check `path`, find its sweep `name` and expand it into jobs. The root
+/// file is named in the plans as given (as `kcacc plan` names it).
+pub fn prepare(path: &Path, name: &str) -> Result<super::Expansion, PrepareError> {
+    let (program, spec) = load_sweep(path, name).map_err(PrepareError::Load)?;
+    let compilation =
+        crate::plan::Compilation::new(program, &path.to_string_lossy().replace('\\', "/"));
+    super::expand(
+        &spec,
+        &super::FromCompilation {
+            compilation: &compilation,
+        },
+    )
+    .map_err(PrepareError::Expand)
+}

@@ -406,3 +406,31 @@ pub fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), LayoutError> {
     }
     crate::atomic::write(path, bytes).map_err(|e| io_err("write", path, e))
 }
+
+/// `kcacc report DIR...`: the run directories behind the inputs, where a sweep directory
+/// stands for its grid points' views (those that exist yet).
+pub fn report_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut dirs = Vec::new();
+    for input in inputs {
+        let sweep = SweepDir::new(input);
+        if !sweep.manifest_path().is_file() {
+            dirs.push(input.clone());
+            continue;
+        }
+        let manifest = sweep.read_manifest().map_err(|e| e.to_string())?;
+        let points: Vec<PathBuf> = (manifest.points.iter())
+            .map(|p| input.join(&p.dir))
+            .filter(|d| d.is_dir())
+            .collect();
+        if points.is_empty() {
+            return Err(format!(
+                "{}: sweep `{}` has no grid point directories yet (run it with `kcacc sweep \
+                 ... --local` or on Slurm first)",
+                input.display(),
+                manifest.sweep
+            ));
+        }
+        dirs.extend(points);
+    }
+    Ok(dirs)
+}

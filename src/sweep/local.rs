@@ -6,9 +6,11 @@
 //! take the others down, and each job's output goes to its own log); tests use fakes.
 
 use super::layout::{JobPaths, Manifest, SweepDir};
+use super::spec::settings_text;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 pub trait JobRunner: Sync {
     /// Has this job's run finished (every stage of its seed, results written)?
@@ -199,4 +201,111 @@ fn append_failures(summary: &Path, failed: &[(&JobPaths, &str)]) -> Result<(), S
         .open(summary)
         .and_then(|mut f| f.write_all(text.as_bytes()))
         .map_err(|e| format!("cannot write {}: {e}", summary.display()))
+}
+
+/// What [`sweep_here`] did: every job's outcome, and the combined report (`Ok(None)`: no job
+/// is complete, or the sweep was stopped before the report).
+#[derive(Debug)]
+pub struct HereRun {
+    pub summary: LocalSummary,
+    pub report: Result<Option<PathBuf>, String>,
+}
+
+impl HereRun {
+    /// Every job is complete and the report was written.
+    pub fn all_fine(&self) -> bool {
+        self.report.is_ok()
+            && self
+                .summary
+                .outcomes
+                .iter()
+                .all(|(_, o)| matches!(o, JobOutcome::Skipped | JobOutcome::Completed))
+    }
+}
+
+/// `kcacc sweep --local`: write the sweep directory `dir`, run every job that is not
+/// complete there (`jobs` at a time, each `kcacc run ... --resume` in a child process of the
+/// binary `kcacc`), then the combined report. Ctrl-C reaches the running jobs too (same
+/// process group): they checkpoint and stop, and no new job starts. Progress and the tally
+/// go to `say`, a line at a time. `Err`: the directory could not be written.
+pub fn sweep_here(
+    exp: &super::Expansion,
+    dir: &Path,
+    jobs: usize,
+    kcacc: PathBuf,
+    say: &(dyn Fn(&str) + Sync),
+) -> Result<HereRun, super::layout::LayoutError> {
+    let sweep_dir = SweepDir::new(dir);
+    let manifest = sweep_dir.write(exp)?;
+    let runner = super::ProcessRunner {
+        kcacc,
+        is_finished: super::run_finished,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let (total, done, started) = (manifest.jobs.len(), AtomicUsize::new(0), Instant::now());
+    say(&format!(
+        "{}, {jobs} at a time, in {}",
+        exp.summary(),
+        dir.display()
+    ));
+    let summary = run_local(&sweep_dir, &manifest, &runner, jobs, &stop, &|e| match e {
+        Event::Started { job, resuming } => say(&format!(
+            "  start  #{} {} seed={} {}{}",
+            job.index,
+            job.id,
+            job.seed,
+            settings_text(&job.settings),
+            if resuming { " (resuming)" } else { "" }
+        )),
+        Event::Finished { job, outcome } => {
+            let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+            let what = match outcome {
+                JobOutcome::Skipped => "complete already".to_string(),
+                JobOutcome::Completed => "done".to_string(),
+                JobOutcome::Stopped => "stopped".to_string(),
+                JobOutcome::Failed(_) => format!("FAILED (log {})", job.log.display()),
+            };
+            say(&format!(
+                "  [{n}/{total}] #{} {}: {what}",
+                job.index, job.id
+            ));
+        }
+    });
+    let failed = summary.failed();
+    let stopped = summary.count(|o| *o == JobOutcome::Stopped);
+    say(&format!(
+        "sweep `{}`: {} ran, {} complete already, {} failed, {stopped} not run ({:.0} s)",
+        exp.sweep,
+        summary.count(|o| *o == JobOutcome::Completed),
+        summary.count(|o| *o == JobOutcome::Skipped),
+        failed.len(),
+        started.elapsed().as_secs_f64()
+    ));
+    for (job, error) in &failed {
+        say(&format!(
+            "  job #{} {} ({} seed={}): {error}",
+            job.index,
+            job.id,
+            settings_text(&job.settings),
+            job.seed
+        ));
+    }
+    if stopped > 0 {
+        say("stopped; run the same command again to continue");
+        return Ok(HereRun {
+            summary,
+            report: Ok(None),
+        });
+    }
+    let report = combined_report(&sweep_dir, &manifest, &summary, &runner);
+    match &report {
+        Ok(Some(out)) => say(&format!("report: {}", out.display())),
+        Ok(None) => say("no job is complete: no report"),
+        Err(_) => {}
+    }
+    Ok(HereRun { summary, report })
 }

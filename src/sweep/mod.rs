@@ -21,10 +21,12 @@ pub mod spec;
 
 pub use compile::FromCompilation;
 pub use expand::{expand, ExpandError, Expansion, Job, PlanCompiler, PointFailure};
-pub use front::{load_sweep, LoadError};
+pub use front::{load_sweep, prepare, LoadError, PrepareError};
 pub use id::{job_id, JobId};
 pub use layout::{JobPaths, Manifest, ManifestJob, SweepDir};
-pub use local::{combined_report, run_local, Event, JobOutcome, JobRunner, LocalSummary};
+pub use local::{
+    combined_report, run_local, sweep_here, Event, HereRun, JobOutcome, JobRunner, LocalSummary,
+};
 pub use process::{run_finished, ProcessRunner};
-pub use slurm::{write_slurm, SlurmFiles, SlurmOptions};
+pub use slurm::{write_slurm, write_sweep_slurm, SlurmError, SlurmFiles, SlurmOptions};
 pub use spec::{settings_text, AxisValue, GridPoint, Setting};

@@ -370,6 +370,40 @@ fn plural(n: usize) -> &'static str {
     }
 }
 
+/// `kcacc sweep --slurm DIR`: the options checked first (a typo must not leave a
+/// half-written directory behind), then the jobs' plans and manifest, then the scripts.
+pub fn write_sweep_slurm(
+    exp: &super::Expansion,
+    dir: &Path,
+    kcacc: &Path,
+    options: &SlurmOptions,
+) -> Result<SlurmFiles, SlurmError> {
+    options.validate().map_err(SlurmError::Option)?;
+    let sweep_dir = SweepDir::new(dir);
+    let manifest = sweep_dir.write(exp).map_err(SlurmError::Layout)?;
+    write_slurm(&sweep_dir, &manifest, kcacc, options)
+}
+
+impl SlurmFiles {
+    /// What was written and how to submit it, for people.
+    pub fn instructions(&self) -> String {
+        let root = self
+            .array
+            .parent()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        format!(
+            "wrote {root}/: plans/, sweep.json, jobs.tsv, {ARRAY_SCRIPT}, {COLLECT_SCRIPT}, submit.sh\n\
+             submit the array and the report after it:  {}\n\
+             or by hand:  sbatch {}\n             \
+             sbatch --dependency=afterany:<array job id> {}\n",
+            self.submit.display(),
+            self.array.display(),
+            self.collect.display()
+        )
+    }
+}
+
 /// Write the array, collect and submit scripts into a sweep directory whose manifest is
 /// already written. `dir` and `kcacc` are made absolute.
 pub fn write_slurm(
