@@ -158,22 +158,13 @@ pub fn compile_file(path: &Path, curriculum: Option<&str>) -> Result<Plan, Compi
 }
 
 /// A plan from either a `.kcac` file (compiled) or a plan `.json` (loaded and validated).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum PlanSourceError {
+    #[error(transparent)]
     Compile(CompileFailure),
+    #[error(transparent)]
     Load(PlanLoadError),
 }
-
-impl fmt::Display for PlanSourceError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PlanSourceError::Compile(c) => c.fmt(f),
-            PlanSourceError::Load(l) => l.fmt(f),
-        }
-    }
-}
-
-impl std::error::Error for PlanSourceError {}
 
 /// The tasks' presence vectors of a `.kcac` file (with its warnings) or of a plan `.json`
 /// (no warnings).

@@ -63,16 +63,51 @@ pub struct Figure {
 
 pub const SIZE: (u32, u32) = (1100, 680);
 
-/// Write `fig` as `<stem>.png` and `<stem>.svg` in `dir`; returns the two paths.
+/// Write `fig` as `<stem>.png` and `<stem>.svg` in `dir`; returns the two paths. Both are
+/// drawn in memory and written atomically, so an interrupted report leaves the old plots or
+/// the new ones, never half a file.
 pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<Vec<std::path::PathBuf>, ReportError> {
     register_font()?;
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
-    draw(BitMapBackend::new(&png, SIZE).into_drawing_area(), fig)
-        .map_err(|e| ReportError::Plot(format!("{}: {e}", png.display())))?;
-    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), fig)
-        .map_err(|e| ReportError::Plot(format!("{}: {e}", svg.display())))?;
+    fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
+        move |e| ReportError::Plot(format!("{}: {e}", path.display()))
+    }
+    let mut rgb = vec![0u8; SIZE.0 as usize * SIZE.1 as usize * 3];
+    draw(
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
+        fig,
+    )
+    .map_err(plot_err(&png))?;
+    let mut svg_text = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg_text, SIZE).into_drawing_area(),
+        fig,
+    )
+    .map_err(plot_err(&svg))?;
+    let write = |path: &Path, bytes: &[u8]| {
+        crate::atomic::write(path, bytes).map_err(|source| ReportError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
+    write(&png, &png_rgb(&rgb).map_err(plot_err(&png))?)?;
+    write(&svg, svg_text.as_bytes())?;
     Ok(vec![png, svg])
+}
+
+/// An RGB buffer of [`SIZE`] as PNG bytes.
+fn png_rgb(rgb: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, SIZE.0, SIZE.1);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    // Per-row filter choice (as the image crate did): a third of the fixed filter's size.
+    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(out)
 }
 
 fn range(fig: &Figure) -> ((f64, f64), (f64, f64)) {

@@ -78,9 +78,11 @@ pub fn load_sweep(path: &Path, name: &str) -> Result<(Program, Sweep), LoadError
 
 /// Why a sweep could not be prepared: the file's diagnostics (for the caller to render), no
 /// such sweep (a usage problem), or grid points that make no valid curriculum.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum PrepareError {
+    #[error(transparent)]
     Load(LoadError),
+    #[error(transparent)]
     Expand(super::ExpandError),
 }
 
@@ -89,17 +91,6 @@ impl PrepareError {
         matches!(self, PrepareError::Load(LoadError::NoSweep { .. }))
     }
 }
-
-impl fmt::Display for PrepareError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PrepareError::Load(e) => e.fmt(f),
-            PrepareError::Expand(e) => e.fmt(f),
-        }
-    }
-}
-
-impl std::error::Error for PrepareError {}
 
 /// The front door: check `path`, find its sweep `name` and expand it into jobs. The root
 /// file is named in the plans as given (as `kcacc plan` names it).

@@ -174,22 +174,13 @@ pub struct SlurmFiles {
     pub tasks: usize,
 }
 
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum SlurmError {
+    #[error(transparent)]
     Option(SlurmOptionError),
+    #[error(transparent)]
     Layout(LayoutError),
 }
-
-impl fmt::Display for SlurmError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SlurmError::Option(e) => e.fmt(f),
-            SlurmError::Layout(e) => e.fmt(f),
-        }
-    }
-}
-
-impl std::error::Error for SlurmError {}
 
 /// Everything a script needs to know, paths absolute.
 pub struct ScriptContext<'a> {
