@@ -26,8 +26,6 @@ use kcac::plan::{Plan, Scene};
 use kcac::run::task_env::TaskEnv;
 use kcac::sim::scripted::{Phase, ScriptParams};
 use kcac::sim::{Layout, ScriptedController, SimConfig, World};
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 // The hand-built stacking plan of the simulator tests: the language draft's `stack` task
@@ -35,34 +33,12 @@ use std::time::Instant;
 #[path = "../tests/sim_common/mod.rs"]
 mod sim_common;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-// SAFETY: every method forwards to the system allocator with the caller's arguments
-// unchanged; counting is one atomic add and never allocates.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract; it is passed on.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
-        // SAFETY: `ptr` came from this allocator, i.e. from `System`, with `layout`.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: as for `dealloc`; `new_size` is the caller's, checked by its contract.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+// Heap allocations on this thread (the benchmark is single-threaded).
+#[path = "../tests/alloc_count/mod.rs"]
+mod alloc_count;
 
 fn allocations() -> u64 {
-    ALLOCATIONS.load(Ordering::Relaxed)
+    alloc_count::count()
 }
 
 /// On-CPU seconds of this thread (falls back to 0 where the file does not exist).

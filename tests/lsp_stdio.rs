@@ -64,11 +64,9 @@ fn a_session_over_stdio() {
         text.contains("**stage 1 of 2** of `gp`: task `grasp`"),
         "{text}"
     );
-    assert!(
-        text.contains("rules `paper`, arm `similarity in 0.45..0.65"),
-        "{text}"
-    );
-    assert!(text.contains("similarity(grasp, pick) = 0.500"), "{text}");
+    assert!(text.contains("fires `similarity in 0.45..0.65"), "{text}");
+    assert!(text.contains("sim(grasp, pick) = 0.500"), "{text}");
+    assert!(text.contains("(rules paper, "), "{text}");
     assert!(text.contains("effective reward"), "{text}");
     assert!(text.contains("- `pick`: 0.500"), "{text}");
     // A params set's resolved values, defaults marked.

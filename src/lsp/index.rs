@@ -6,7 +6,8 @@
 
 use crate::analysis::Metric;
 use crate::check::{self, Diagnostic};
-use crate::plan::{Compilation, Origin, Plan, Transition};
+use crate::plan::explain::{origin_text, transition_text};
+use crate::plan::{Compilation, Plan};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -150,16 +151,6 @@ fn params_rows(p: &crate::vocab::Params, filled: &[&str]) -> Vec<(String, String
         .collect()
 }
 
-fn where_(line: Option<u32>, file: &Option<String>, files: &[String]) -> String {
-    let file = file.as_deref().or(files.first().map(String::as_str));
-    match (file, line) {
-        (Some(f), Some(l)) => format!("{f}:{l}"),
-        (Some(f), None) => f.to_string(),
-        (None, Some(l)) => format!("line {l}"),
-        (None, None) => "the built-in default".into(),
-    }
-}
-
 fn stage_facts(
     p: &Plan,
     curriculum: &str,
@@ -167,53 +158,20 @@ fn stage_facts(
     out: &mut HashMap<(String, usize), StageFacts>,
 ) {
     for (k, s) in p.stages.iter().enumerate() {
-        let length = match &s.transition {
-            Transition::Episodes { episodes } => format!("{episodes} episodes"),
-            Transition::Metric {
-                metric,
-                cmp,
-                threshold,
-                window,
-                at_most,
-            } => format!(
-                "until {} {} {} over {window} episodes, at most {at_most} episodes",
-                metric.as_str(),
-                cmp.symbol(),
-                threshold.text
-            ),
-        };
-        let why = s
-            .provenance
-            .iter()
+        // The words `kcacc explain` uses, so that the editor and the terminal agree.
+        let root = files.first().map_or(p.source.file.as_str(), String::as_str);
+        let length = transition_text(&s.transition);
+        let why = (s.provenance.iter())
             .map(|pv| {
-                let origin = match &pv.origin {
-                    Origin::Explicit { line, file } => {
-                        format!("written at {}", where_(Some(*line), file, files))
-                    }
-                    Origin::Default { line: None, .. } => "the built-in default".to_string(),
-                    Origin::Default { line, file } => {
-                        format!("the curriculum's default ({})", where_(*line, file, files))
-                    }
-                    Origin::Derived {
-                        rules,
-                        arm,
-                        line,
-                        from,
-                        to,
-                        similarity,
-                        file,
-                        ..
-                    } => format!(
-                        "rules `{rules}`, arm `{arm}` ({}): similarity({from}, {to}) = {similarity:.3}",
-                        where_(Some(*line), file, files)
-                    ),
-                };
                 let filled = if pv.filled_from_default.is_empty() {
                     String::new()
                 } else {
-                    format!("; from the built-in default: {}", pv.filled_from_default.join(", "))
+                    format!(
+                        "; from the built-in default: {}",
+                        pv.filled_from_default.join(", ")
+                    )
                 };
-                format!("{}: {origin}{filled}", pv.field)
+                format!("{}: {}{filled}", pv.field, origin_text(s, pv, root))
             })
             .collect();
         out.insert(

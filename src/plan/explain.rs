@@ -1,13 +1,14 @@
 //! The plan for people: `kcacc explain` (one row per stage, then the why of every value)
 //! and `kcacc similarity` (presence vectors and the similarity matrix, as a table or JSON).
 
-use super::ir::{EntCoef, Origin, Plan, TargetEntropy, Transfer, Transition};
+use super::ir::{EntCoef, Origin, Plan, Provenance, Stage, TargetEntropy, Transfer, Transition};
 use super::write::value_to_json;
 use crate::analysis::similarity::{Metric, TaskVectors};
 use crate::text::aligned_table;
 use std::fmt::Write as _;
 
-fn fmt_transition(t: &Transition) -> String {
+/// A stage's length: `120 episodes`, or `until success >= 0.8 over 10, at most 500 episodes`.
+pub fn transition_text(t: &Transition) -> String {
     match t {
         Transition::Episodes { episodes } => format!("{episodes} episodes"),
         Transition::Metric {
@@ -47,8 +48,15 @@ fn fmt_where(line: u32, file: &Option<String>, root: &str) -> String {
     format!("{}:{line}", file.as_deref().unwrap_or(root))
 }
 
-fn fmt_origin(o: &Origin, root: &str, what: &str) -> String {
-    match o {
+/// Where one of a stage's values came from, in the words `explain` prints and the editor's
+/// hover shows; `root` names the file of origins that name none.
+pub fn origin_text(st: &Stage, p: &Provenance, root: &str) -> String {
+    let what = match p.field.as_str() {
+        "length" => format!("after {} episodes", st.max_episodes),
+        "at_most" => format!("at most {} episodes", st.max_episodes),
+        _ => format!("params {}", st.params.name),
+    };
+    match &p.origin {
         Origin::Explicit { line, file } => {
             format!("written on the stage ({})", fmt_where(*line, file, root))
         }
@@ -140,7 +148,7 @@ pub fn explain(plan: &Plan) -> String {
             vec![
                 (i + 1).to_string(),
                 st.task.clone(),
-                fmt_transition(&st.transition),
+                transition_text(&st.transition),
                 format!("{}", st.max_steps),
                 st.params.name.clone(),
                 next_sim,
@@ -162,12 +170,7 @@ pub fn explain(plan: &Plan) -> String {
             steps
         );
         for p in &st.provenance {
-            let what = match p.field.as_str() {
-                "length" => format!("after {} episodes", st.max_episodes),
-                "at_most" => format!("at most {} episodes", st.max_episodes),
-                _ => format!("params {}", st.params.name),
-            };
-            let _ = writeln!(s, "  {:<7} {}", p.field, fmt_origin(&p.origin, root, &what));
+            let _ = writeln!(s, "  {:<7} {}", p.field, origin_text(st, p, root));
             if !p.filled_from_default.is_empty() {
                 let _ = writeln!(
                     s,

@@ -45,6 +45,10 @@ pub struct SeedData {
     pub wall_s: f64,
 }
 
+/// The columns of a [`run::EpisodeRow`] a report reads, kept as a `Copy` projection: a
+/// sweep's report holds every episode of every seed at once, and the full row (its task
+/// name, its component sums and the learner's losses) is about three times the size, with
+/// two heap allocations per episode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeRec {
     /// 1-based.
@@ -62,6 +66,7 @@ pub struct EpisodeRec {
     pub elapsed_s: f64,
 }
 
+/// The columns of a [`run::EvalRow`] a report reads (as [`EpisodeRec`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvalRec {
     pub stage: usize,
