@@ -4,7 +4,7 @@
 //! cargo run --release --example bench_sac_pendulum -- [--seeds 0,1,2] [--steps 20000]
 //!     [--eval-every 5000] [--eval-episodes 10] [--parallel 3]
 //! ```
-//! Mirrors `/work/shared/bench/sb3_sac_pendulum.py`: nets [256, 256], lr 3e-4, buffer 1e6,
+//! Mirrors `../shared/bench/sb3_sac_pendulum.py`: nets [256, 256], lr 3e-4, buffer 1e6,
 //! learning_starts 100, batch 256, τ 0.005, γ 0.99, train_freq 1, gradient_steps 1, α auto.
 //! Every `eval-every` steps the mean return of `eval-episodes` deterministic episodes on a
 //! separate environment is measured (not counted in the training wall time). Seeds run in

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release --example bench_sac_throughput -- [--batches 256,1024] [--obs 84,56]
-//!     [--updates 200] [--sb3-python /work/peer/bin/python] [--sb3-script PATH] [--composite]
+//!     [--updates 200] [--sb3-python PEER_VENV/bin/python] [--sb3-script PATH] [--composite]
 //! ```
 //! For each observation size and batch: fills a 100k replay buffer with random
 //! transitions, then times env-free updates (`Sac::update`, act 9, nets [256, 256]).
@@ -208,7 +208,7 @@ fn main() {
     };
     let sb3_python = arg(&args, "--sb3-python");
     let sb3_script =
-        arg(&args, "--sb3-script").unwrap_or("/work/shared/bench/sb3_sac_throughput.py".into());
+        arg(&args, "--sb3-script").unwrap_or("../shared/bench/sb3_sac_throughput.py".into());
     println!(
         "# one thread (CANDLE_NUM_THREADS={}), kernels {kernels:?}, nets {HIDDEN:?}, act {ACT}",
         std::env::var("CANDLE_NUM_THREADS").unwrap_or_default()

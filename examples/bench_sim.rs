@@ -17,9 +17,9 @@
 //! Times are the bench thread's on-CPU time (`/proc/thread-self/schedstat`), so other
 //! processes on a shared machine do not inflate them; wall-clock rates are printed too.
 //! The reference is CausalWorld's stacking2 env (PyBullet) at skip_frame 3. Measure it in the
-//! same sitting with `/work/shared/bench/causalworld_steps.py --skip-frames 3` and pass the
+//! same sitting with `../shared/bench/causalworld_steps.py --skip-frames 3` and pass the
 //! figure with `--peer-steps-per-s`; the default, 900, is the figure recorded in
-//! `/work/shared/bench/README.md` for this machine kind.
+//! `../shared/bench/README.md` for this machine kind.
 
 use kcac::env::Env;
 use kcac::plan::{Plan, Scene};
