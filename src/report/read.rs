@@ -47,7 +47,7 @@ pub struct SeedData {
 
 /// The columns of a [`run::EpisodeRow`] a report reads, kept as a `Copy` projection: a
 /// sweep's report holds every episode of every seed at once, and the full row (its task
-/// name, its component sums and the learner's losses) is about three times the size, with
+/// name, its component sums and the learner's losses) is 184 bytes against these 72, plus
 /// two heap allocations per episode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeRec {
@@ -258,4 +258,18 @@ fn read_finished(path: &Path) -> Result<Option<f64>, ReportError> {
         Err(e) => return Err(io(path)(e)),
     };
     Ok(run::finished(&run::parse_events(&text, path)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reason the projection exists: a report holds every episode of a sweep.
+    #[test]
+    fn records_are_a_fraction_of_the_run_rows() {
+        use std::mem::size_of;
+        assert_eq!(size_of::<EpisodeRec>(), 72);
+        assert!(size_of::<EpisodeRec>() * 2 <= size_of::<run::EpisodeRow>());
+        assert!(size_of::<EvalRec>() * 2 <= size_of::<run::EvalRow>());
+    }
 }
