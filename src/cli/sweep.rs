@@ -7,6 +7,8 @@ use super::diagnostics;
 use super::{Exit, Failure, Outcome};
 use kcac::sweep::{prepare, sweep_here, write_sweep_slurm, LoadError, PrepareError, SlurmOptions};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("mode").required(true).args(["list", "local", "slurm"])))]
@@ -105,8 +107,12 @@ pub fn run(args: Args) -> Outcome {
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&exp.sweep));
     let jobs = args.jobs.unwrap_or(1) as usize;
-    let here =
-        sweep_here(&exp, &dir, jobs, kcacc, &|line| eprintln!("{line}")).map_err(Failure::usage)?;
+    // Ctrl-C reaches the running jobs too (same process group); they checkpoint and stop.
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let say = |line: &str| eprintln!("{line}");
+    let here = sweep_here(&exp, &dir, jobs, kcacc, &stop, &say).map_err(Failure::usage)?;
     if let Err(e) = &here.report {
         return Err(Failure::findings(format!(
             "the combined report failed: {e}"

@@ -9,7 +9,7 @@ use super::layout::{JobPaths, Manifest, SweepDir};
 use super::spec::settings_text;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 pub trait JobRunner: Sync {
@@ -225,14 +225,16 @@ impl HereRun {
 
 /// `kcacc sweep --local`: write the sweep directory `dir`, run every job that is not
 /// complete there (`jobs` at a time, each `kcacc run ... --resume` in a child process of the
-/// binary `kcacc`), then the combined report. Ctrl-C reaches the running jobs too (same
-/// process group): they checkpoint and stop, and no new job starts. Progress and the tally
-/// go to `say`, a line at a time. `Err`: the directory could not be written.
+/// binary `kcacc`), then the combined report. Once `stop` is set (the CLI sets it on Ctrl-C,
+/// which reaches the running jobs too, so they checkpoint and stop) no new job starts.
+/// Progress and the tally go to `say`, a line at a time. `Err`: the directory could not be
+/// written.
 pub fn sweep_here(
     exp: &super::Expansion,
     dir: &Path,
     jobs: usize,
     kcacc: PathBuf,
+    stop: &AtomicBool,
     say: &(dyn Fn(&str) + Sync),
 ) -> Result<HereRun, super::layout::LayoutError> {
     let sweep_dir = SweepDir::new(dir);
@@ -241,18 +243,13 @@ pub fn sweep_here(
         kcacc,
         is_finished: super::run_finished,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
     let (total, done, started) = (manifest.jobs.len(), AtomicUsize::new(0), Instant::now());
     say(&format!(
         "{}, {jobs} at a time, in {}",
         exp.summary(),
         dir.display()
     ));
-    let summary = run_local(&sweep_dir, &manifest, &runner, jobs, &stop, &|e| match e {
+    let summary = run_local(&sweep_dir, &manifest, &runner, jobs, stop, &|e| match e {
         Event::Started { job, resuming } => say(&format!(
             "  start  #{} {} seed={} {}{}",
             job.index,
