@@ -21,16 +21,12 @@ use std::time::Instant;
 
 #[path = "../tests/sim_common/mod.rs"]
 mod sim_common;
+#[path = "support/mod.rs"]
+mod support;
 
+/// On-CPU seconds of this thread (0 where it cannot be read).
 fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| {
-            s.split_whitespace()
-                .next()
-                .and_then(|t| t.parse::<u64>().ok())
-        })
-        .map_or(0.0, |ns| ns as f64 * 1e-9)
+    support::thread_cpu_seconds().unwrap_or(0.0)
 }
 
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {

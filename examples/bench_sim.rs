@@ -32,6 +32,8 @@ use std::time::Instant;
 // with goal_1 on block_1 and goal_2 one block above it.
 #[path = "../tests/sim_common/mod.rs"]
 mod sim_common;
+#[path = "support/mod.rs"]
+mod support;
 
 // Heap allocations on this thread (the benchmark is single-threaded).
 #[path = "../tests/alloc_count/mod.rs"]
@@ -41,16 +43,9 @@ fn allocations() -> u64 {
     alloc_count::count()
 }
 
-/// On-CPU seconds of this thread (falls back to 0 where the file does not exist).
+/// On-CPU seconds of this thread (0 where it cannot be read).
 fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| {
-            s.split_whitespace()
-                .next()
-                .and_then(|t| t.parse::<u64>().ok())
-        })
-        .map_or(0.0, |ns| ns as f64 * 1e-9)
+    support::thread_cpu_seconds().unwrap_or(0.0)
 }
 
 #[derive(Default, Clone, Copy)]

@@ -58,6 +58,32 @@ pub fn shell_word(s: &str) -> String {
     shlex::try_quote(s).map_or_else(|_| s.to_string(), |q| q.into_owned())
 }
 
+/// `+0.23`, `−0.10` (a minus sign, not a hyphen; no sign on a value that rounds to zero
+/// but `+`).
+pub fn signed(x: f64, decimals: usize) -> String {
+    let text = format!("{:.*}", decimals, x.abs());
+    let zero = text.chars().all(|c| c == '0' || c == '.');
+    if x < 0.0 && !zero {
+        format!("−{text}")
+    } else {
+        format!("+{text}")
+    }
+}
+
+/// A name made safe as a file name: ASCII letters, digits, `-` and `_` kept, anything
+/// else `_`.
+pub fn file_stem(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::{aligned_table, duration};

@@ -39,7 +39,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "render",
         &[
-            "num", "vocab", "atomic", "env", "reward", "sim", "plan", "run", "report",
+            "num", "vocab", "text", "atomic", "env", "reward", "sim", "plan", "run", "report",
         ],
     ),
     (

@@ -4,6 +4,7 @@
 
 use super::{Band, Candidate, Comparison, Estimate, Evidence, Fit, FitError, Objective};
 use crate::check::check_files;
+use crate::text::signed;
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
@@ -76,16 +77,6 @@ fn wrap(text: &str, prefix: &str, width: usize) -> String {
         let _ = writeln!(out, "{prefix}{line}");
     }
     out
-}
-
-fn signed(x: f64, decimals: usize) -> String {
-    let text = format!("{:.*}", decimals, x.abs());
-    let zero = text.chars().all(|c| c == '0' || c == '.');
-    if x < 0.0 && !zero {
-        format!("−{text}")
-    } else {
-        format!("+{text}")
-    }
 }
 
 fn seeds_word(n: usize) -> String {

@@ -11,6 +11,7 @@ use crate::report::{self, Report, ReportError, ReportOptions};
 use crate::run::backends::STAGE_WEIGHTS;
 use crate::run::rollout::Policy;
 use crate::run::{eval_seed, RunDir};
+use crate::text::file_stem;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -64,18 +65,6 @@ pub struct StageEpisode {
     /// Why the episode could not be run (a policy that does not fit the task, a task that
     /// cannot be set up, a diverged episode): the section says so and the report goes on.
     pub error: Option<String>,
-}
-
-fn file_stem(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 /// Whether any seed of the run in `dir` has finished a stage

@@ -7,6 +7,7 @@ use super::learnability::Learnability;
 use super::stats::{self, Interval, Verdict};
 use super::summary::{CurriculumSummary, MeanStd};
 use super::ReportError;
+use crate::text::signed;
 use std::path::{Path, PathBuf};
 
 /// One arm's statistics over its seeds.
@@ -161,17 +162,6 @@ pub fn episodes_difference(
         _ => {}
     }
     episodes
-}
-
-/// `+0.23`, `−0.10` (a minus sign, not a hyphen).
-fn signed(x: f64, decimals: usize) -> String {
-    let text = format!("{:.*}", decimals, x.abs());
-    let zero = text.chars().all(|c| c == '0' || c == '.');
-    if x < 0.0 && !zero {
-        format!("−{text}")
-    } else {
-        format!("+{text}")
-    }
 }
 
 fn verdict_text(d: &Difference) -> String {

@@ -30,6 +30,7 @@ pub use summary::{first_reaching, solved, summarize, CurriculumSummary, MeanStd,
 
 pub use crate::plan::Metric;
 
+use crate::text::file_stem;
 use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
@@ -358,18 +359,6 @@ fn labels(runs: &[RunData], by_dir: bool) -> Vec<String> {
                 format!("{} ({name})", r.curriculum)
             } else {
                 r.curriculum.clone()
-            }
-        })
-        .collect()
-}
-
-fn file_stem(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
             }
         })
         .collect()

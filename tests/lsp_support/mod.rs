@@ -2,8 +2,12 @@
 //! `Content-Length` framing over its stdin/stdout, a reader thread, timeouts on every wait.
 #![allow(dead_code)] // each test binary uses its own subset
 
+// The framing, shared with examples/bench_lsp.rs (which includes it by path).
+mod frame;
+use frame::{read_frame, write_frame};
+
 use serde_json::{json, Value};
-use std::io::{BufRead, BufReader, Write};
+use std::io::BufReader;
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -18,26 +22,6 @@ pub struct Client {
     next_id: i64,
     /// Notifications received while waiting for something else.
     pub notifications: Vec<Value>,
-}
-
-fn read_frame(r: &mut impl BufRead) -> Option<Value> {
-    let mut len = None;
-    loop {
-        let mut line = String::new();
-        if r.read_line(&mut line).ok()? == 0 {
-            return None;
-        }
-        let line = line.trim_end();
-        if line.is_empty() {
-            break;
-        }
-        if let Some(v) = line.strip_prefix("Content-Length: ") {
-            len = v.parse().ok();
-        }
-    }
-    let mut buf = vec![0; len?];
-    r.read_exact(&mut buf).ok()?;
-    serde_json::from_slice(&buf).ok()
 }
 
 impl Client {
@@ -86,10 +70,8 @@ impl Client {
     }
 
     fn write(&mut self, v: &Value) {
-        let body = v.to_string();
         let stdin = self.stdin.as_mut().expect("stdin open");
-        write!(stdin, "Content-Length: {}\r\n\r\n{body}", body.len()).expect("write to server");
-        stdin.flush().unwrap();
+        write_frame(stdin, v).expect("write to server");
     }
 
     pub fn notify(&mut self, method: &str, params: Value) {
