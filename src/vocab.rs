@@ -113,6 +113,23 @@ pub struct Params {
     /// Steps summed into each stored transition (n-step returns); absent means 1.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub n_step: u32,
+    /// LayerNorm after each hidden layer of the critics (RLPD); absent means off.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub critic_layer_norm: bool,
+    /// The scripted job that `demos` and `scripted_starts` come from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub script: Option<Script>,
+    /// Episodes of the scripted job, in the learner's action space, put into a
+    /// demonstration buffer when the stage starts; absent means none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub demos: u32,
+    /// The share of every batch drawn from the demonstrations (present with `demos`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demo_ratio: Option<Num>,
+    /// The share of training episodes that begin at a random step along an episode of the
+    /// scripted job instead of at the reset state; absent means none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scripted_starts: Option<Num>,
 }
 
 fn one() -> u32 {
@@ -122,6 +139,46 @@ fn one() -> u32 {
 fn is_one(n: &u32) -> bool {
     *n == 1
 }
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
+}
+
+/// A scripted controller's job (the simulator's `ScriptGoal`, named as the language and the
+/// plan write it; kept here so that plans do not carry a simulator type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Script {
+    /// Close the pinch around block_2 and hold it where it lies.
+    Grasp,
+    /// Grasp block_2 and lift it to goal_2.
+    Lift,
+    /// Grasp block_2, put it on block_1 and let go.
+    Stack,
+}
+
+impl Script {
+    pub const ALL: [Script; 3] = [Script::Grasp, Script::Lift, Script::Stack];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Script::Grasp => "grasp",
+            Script::Lift => "lift",
+            Script::Stack => "stack",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Script> {
+        Script::ALL.into_iter().find(|s| s.as_str() == name)
+    }
+}
+
+/// The default share of a batch drawn from demonstrations: RLPD's symmetric sampling.
+pub const DEMO_RATIO_DEFAULT: &str = "0.5";
 
 /// (`Deserialize`: by hand in `plan::tagged`, keeping written numbers.)
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -240,6 +240,7 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
                 learn_s: 0.0,
                 wall_s: 0.5,
                 elapsed_s: episodes as f64,
+                start_step: None,
             };
             csv.extend(row.record().unwrap());
         }

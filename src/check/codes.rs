@@ -96,7 +96,11 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     (
         "kcac::params::value",
-        "a parameter has the wrong kind of value (list, auto, number)",
+        "a parameter has the wrong kind of value (list, auto, number, word)",
+    ),
+    (
+        "kcac::params::script",
+        "demonstrations or scripted starts without the `script` they come from, or a `demo_ratio` without `demos`",
     ),
     (
         "kcac::scene::unknown_key",

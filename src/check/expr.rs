@@ -18,8 +18,9 @@ pub(crate) struct Lowered {
     pub depth: usize,
 }
 
-pub(crate) const BUILTINS: [&str; 10] = [
-    "dist", "dist_xy", "delta", "init", "overlap", "abs", "min", "max", "clamp", "norm",
+pub(crate) const BUILTINS: [&str; 12] = [
+    "dist", "dist_xy", "delta", "init", "overlap", "abs", "min", "max", "clamp", "norm", "force",
+    "grasped",
 ];
 
 fn builtin(name: &str) -> Option<Builtin> {
@@ -34,6 +35,8 @@ fn builtin(name: &str) -> Option<Builtin> {
         "max" => Builtin::Max,
         "clamp" => Builtin::Clamp,
         "norm" => Builtin::Norm,
+        "force" => Builtin::Force,
+        "grasped" => Builtin::Grasped,
         _ => return None,
     })
 }
@@ -50,6 +53,12 @@ fn signature(b: Builtin) -> &'static str {
         Builtin::Max => "max(a, b)",
         Builtin::Clamp => "clamp(x, lo, hi)",
         Builtin::Norm => "norm(v): the Euclidean norm",
+        Builtin::Force => {
+            "force(block): each fingertip's contact force on the block (N), a Vec3, e.g. force(block_2)"
+        }
+        Builtin::Grasped => {
+            "grasped(block, newtons): two fingertips press on the block from opposite sides with at least that force, e.g. grasped(block_2, 0.5)"
+        }
     }
 }
 
@@ -533,11 +542,7 @@ impl Checker<'_> {
                 }));
             return None;
         };
-        let arity = match b {
-            Builtin::Clamp => 3,
-            Builtin::Dist | Builtin::DistXy | Builtin::Overlap | Builtin::Min | Builtin::Max => 2,
-            _ => 1,
-        };
+        let arity = b.arity();
         if args.len() != arity {
             let d = self.error(
                 "kcac::type::arity",
@@ -560,6 +565,9 @@ impl Checker<'_> {
         }
         if b == Builtin::Overlap {
             return self.overlap(file, func, args);
+        }
+        if matches!(b, Builtin::Force | Builtin::Grasped) {
+            return self.contact(file, b, func, args);
         }
         let mut ls = Vec::new();
         let mut ok = true;
@@ -635,13 +643,71 @@ impl Checker<'_> {
                 }
                 Type::Scalar
             }
-            Builtin::Overlap => unreachable!("handled above"),
+            Builtin::Overlap | Builtin::Force | Builtin::Grasped => unreachable!("handled above"),
         };
         lowered(
             ty,
             reward::Expr::Call {
                 call: b,
                 args: ls.into_iter().map(|l| l.expr).collect(),
+            },
+            depth,
+        )
+    }
+
+    /// `force(block)` and `grasped(block, newtons)`: the first argument names a block (an
+    /// entity, not an expression); `grasped`'s force is a Scalar.
+    fn contact(&mut self, file: usize, b: Builtin, func: &Ident, args: &[Expr]) -> Option<Lowered> {
+        let block = match &args[0].kind {
+            ExprKind::Name(id) => Entity::from_name(&id.name).filter(|e| e.is_block()),
+            _ => None,
+        };
+        let Some(block) = block else {
+            let d = self.error(
+                "kcac::type::mismatch",
+                file,
+                args[0].span,
+                format!(
+                    "`{}` expects a block (`block_1` or `block_2`) as argument 1",
+                    func.name
+                ),
+                "not a block",
+            );
+            d.help = Some(signature(b).into());
+            return None;
+        };
+        let mut lowered_args = vec![reward::Expr::Entity { entity: block }];
+        let mut depth = 2;
+        if b == Builtin::Grasped {
+            let force = self.expr_inner(file, &args[1])?;
+            if force.ty != Type::Scalar {
+                let d = self.error(
+                    "kcac::type::mismatch",
+                    file,
+                    args[1].span,
+                    format!(
+                        "`{}` expects a Scalar force in newtons as argument 2, found {}",
+                        func.name,
+                        force.ty.name()
+                    ),
+                    format!("this is {}", force.ty.name()),
+                );
+                d.help = Some(signature(b).into());
+                return None;
+            }
+            depth = depth.max(force.depth + 1);
+            lowered_args.push(force.expr);
+        }
+        let ty = if b == Builtin::Grasped {
+            Type::Bool
+        } else {
+            Type::Vec3
+        };
+        lowered(
+            ty,
+            reward::Expr::Call {
+                call: b,
+                args: lowered_args,
             },
             depth,
         )

@@ -16,7 +16,8 @@ use crate::reward::{self, Entity};
 use crate::syntax::Span;
 /// The shared vocabulary where the model means exactly the same.
 pub use crate::vocab::{
-    Cmp, EntCoef, Evaluation, Metric, Params, Reduce, SimilarityMetric, TargetEntropy, Transfer,
+    Cmp, EntCoef, Evaluation, Metric, Params, Reduce, Script, SimilarityMetric, TargetEntropy,
+    Transfer,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -299,6 +300,11 @@ pub struct ParamSet {
     pub gradient_steps: Option<u32>,
     pub hidden: Option<Vec<u32>>,
     pub n_step: Option<u32>,
+    pub critic_layer_norm: Option<bool>,
+    pub script: Option<Script>,
+    pub demos: Option<u32>,
+    pub demo_ratio: Option<Num>,
+    pub scripted_starts: Option<Num>,
     /// Each written key with where it was written, in source order.
     pub keys: Vec<(String, Loc)>,
     pub loc: Loc,
@@ -326,6 +332,11 @@ pub fn builtin_default() -> Params {
         gradient_steps: 1,
         hidden: vec![256, 256],
         n_step: 1,
+        critic_layer_norm: false,
+        script: None,
+        demos: 0,
+        demo_ratio: None,
+        scripted_starts: None,
     }
 }
 
@@ -362,6 +373,16 @@ impl ParamSet {
             // An optional lever: not listed as filled when absent (plans without it stay
             // as they were).
             n_step: self.n_step.unwrap_or(d.n_step),
+            critic_layer_norm: self.critic_layer_norm.unwrap_or(false),
+            script: self.script,
+            demos: self.demos.unwrap_or(0),
+            // RLPD's symmetric sampling unless written; recorded only where there are demos.
+            demo_ratio: match (self.demos.unwrap_or(0), &self.demo_ratio) {
+                (0, _) => None,
+                (_, Some(r)) => Some(r.clone()),
+                (_, None) => Some(num(crate::vocab::DEMO_RATIO_DEFAULT)),
+            },
+            scripted_starts: self.scripted_starts.clone().filter(|s| s.value > 0.0),
         };
         (params, filled)
     }

@@ -2,12 +2,12 @@
 
 use super::checker::{did_you_mean, Checker};
 use super::diagnostic::Label;
-use super::model::{self, EntCoef, TargetEntropy};
+use super::model::{self, EntCoef, Script, TargetEntropy};
 use crate::sim::ActionMode;
 use crate::syntax::ast::{self, NumLit, ParamValue};
 use crate::syntax::Span;
 
-pub(crate) const PARAM_KEYS: [&str; 12] = [
+pub(crate) const PARAM_KEYS: [&str; 17] = [
     "learning_rate",
     "tau",
     "gamma",
@@ -20,6 +20,11 @@ pub(crate) const PARAM_KEYS: [&str; 12] = [
     "gradient_steps",
     "hidden",
     "n_step",
+    "critic_layer_norm",
+    "script",
+    "demos",
+    "demo_ratio",
+    "scripted_starts",
 ];
 
 const SCENE_KEYS: [&str; 4] = ["physics_hz", "skip_frame", "action", "action_rate"];
@@ -36,6 +41,7 @@ impl Checker<'_> {
             ParamValue::Number(_) => "a number",
             ParamValue::Auto { .. } => "`auto`",
             ParamValue::List { .. } => "a list",
+            ParamValue::Word(_) => "a word",
         };
         self.error(
             "kcac::params::value",
@@ -113,6 +119,43 @@ impl Checker<'_> {
         }
     }
 
+    /// `demos` and `scripted_starts` come from a scripted job, which `script` names; a
+    /// `demo_ratio` without demonstrations would silently do nothing.
+    fn levers_need_script(&mut self, file: usize, set: &model::ParamSet, seen: &[(&str, Span)]) {
+        let at = |key: &str| seen.iter().find(|(k, _)| *k == key).map(|(_, s)| *s);
+        let uses_script = set.demos.is_some_and(|n| n > 0)
+            || set.scripted_starts.as_ref().is_some_and(|s| s.value > 0.0);
+        if uses_script && set.script.is_none() {
+            let span = at("demos")
+                .filter(|_| set.demos.is_some_and(|n| n > 0))
+                .or_else(|| at("scripted_starts"));
+            if let Some(span) = span {
+                self.error(
+                    "kcac::params::script",
+                    file,
+                    span,
+                    "demonstrations and scripted starts need the scripted job they come from"
+                        .to_string(),
+                    "no `script` in this set",
+                )
+                .help = Some("add `script grasp`, `script lift` or `script stack`".into());
+            }
+        }
+        if set.demo_ratio.is_some() && !set.demos.is_some_and(|n| n > 0) {
+            if let Some(span) = at("demo_ratio") {
+                self.error(
+                    "kcac::params::script",
+                    file,
+                    span,
+                    "`demo_ratio` without demonstrations has nothing to sample".to_string(),
+                    "no `demos N` in this set",
+                )
+                .help =
+                    Some("add `demos 20` (episodes of the script), or remove `demo_ratio`".into());
+            }
+        }
+    }
+
     pub(crate) fn params_pass(&mut self) -> Vec<model::ParamSet> {
         let mut out = Vec::new();
         for i in 0..self.params.len() {
@@ -133,6 +176,11 @@ impl Checker<'_> {
                 gradient_steps: None,
                 hidden: None,
                 n_step: None,
+                critic_layer_norm: None,
+                script: None,
+                demos: None,
+                demo_ratio: None,
+                scripted_starts: None,
                 keys: Vec::new(),
                 loc: self.loc(file, d.node.name.span),
             };
@@ -222,7 +270,7 @@ impl Checker<'_> {
                                 );
                                 None
                             }
-                            ParamValue::List { .. } => {
+                            ParamValue::List { .. } | ParamValue::Word(_) => {
                                 self.value_kind(
                                     file,
                                     key,
@@ -273,6 +321,65 @@ impl Checker<'_> {
                             set.n_step = None;
                         }
                     }
+                    "critic_layer_norm" => {
+                        set.critic_layer_norm = match v {
+                            ParamValue::Word(w) if w.name == "true" => Some(true),
+                            ParamValue::Word(w) if w.name == "false" => Some(false),
+                            _ => {
+                                self.value_kind(file, key, v, "`true` or `false`");
+                                None
+                            }
+                        }
+                    }
+                    "script" => {
+                        set.script = match v {
+                            ParamValue::Word(w) => match Script::from_name(&w.name) {
+                                Some(s) => Some(s),
+                                None => {
+                                    let names: Vec<&str> =
+                                        Script::ALL.iter().map(|s| s.as_str()).collect();
+                                    self.error(
+                                        "kcac::params::value",
+                                        file,
+                                        w.span,
+                                        format!("there is no scripted job `{}`", w.name),
+                                        "not a scripted job",
+                                    )
+                                    .help =
+                                        Some(format!("the scripted jobs are {}", names.join(", ")));
+                                    None
+                                }
+                            },
+                            _ => {
+                                self.value_kind(
+                                    file,
+                                    key,
+                                    v,
+                                    "a scripted job: grasp, lift or stack",
+                                );
+                                None
+                            }
+                        }
+                    }
+                    "demos" => set.demos = self.count_from(file, key, v, 0),
+                    "demo_ratio" => {
+                        set.demo_ratio = self.number_in(
+                            file,
+                            key,
+                            v,
+                            |x| (0.0..=1.0).contains(&x),
+                            "must be in [0, 1]",
+                        )
+                    }
+                    "scripted_starts" => {
+                        set.scripted_starts = self.number_in(
+                            file,
+                            key,
+                            v,
+                            |x| (0.0..=1.0).contains(&x),
+                            "must be in [0, 1]",
+                        )
+                    }
                     _ => {
                         set.hidden = match v {
                             ParamValue::List { items, span } => {
@@ -311,6 +418,7 @@ impl Checker<'_> {
                     }
                 }
             }
+            self.levers_need_script(file, &set, &seen);
             if let (Some(b), Some(n), Some(bs), Some(ns)) =
                 (set.batch_size, set.buffer_size, batch_at, buffer_at)
             {

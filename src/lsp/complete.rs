@@ -32,6 +32,16 @@ pub const BUILTINS: &[(&str, &str, &str)] = &[
     ("max", "max(a, b)", "the larger of two numbers"),
     ("clamp", "clamp(x, lo, hi)", "x limited to [lo, hi]"),
     ("norm", "norm(v)", "the Euclidean norm"),
+    (
+        "force",
+        "force(block)",
+        "each fingertip's contact force on the block (N), a Vec3: x, y, z for fingers 0, 1, 2",
+    ),
+    (
+        "grasped",
+        "grasped(block, newtons)",
+        "two fingertips press on the block from opposite sides with at least that force",
+    ),
 ];
 
 /// The entities a reward or placement reads.
@@ -72,6 +82,26 @@ pub const PARAM_KEYS: &[(&str, &str)] = &[
     ("gradient_steps", "gradient steps per update"),
     ("hidden", "hidden layer widths, e.g. [256, 256]"),
     ("n_step", "n-step returns (1: plain TD)"),
+    (
+        "critic_layer_norm",
+        "`true`: LayerNorm in the critics' hidden layers (RLPD)",
+    ),
+    (
+        "script",
+        "the scripted job demos and scripted starts come from: grasp, lift, stack",
+    ),
+    (
+        "demos",
+        "episodes of the script put into a demonstration buffer at the stage's start",
+    ),
+    (
+        "demo_ratio",
+        "the share of every batch drawn from demonstrations",
+    ),
+    (
+        "scripted_starts",
+        "the share of training episodes that start along a scripted episode",
+    ),
 ];
 
 pub const SCENE_KEYS: &[(&str, &str)] = &[

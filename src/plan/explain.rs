@@ -204,6 +204,26 @@ pub fn explain(plan: &Plan) -> String {
         if p.n_step != 1 {
             let _ = writeln!(s, "          n_step {}", p.n_step);
         }
+        if p.critic_layer_norm {
+            let _ = writeln!(s, "          critic_layer_norm true");
+        }
+        if let Some(script) = p.script {
+            let mut levers = vec![format!("script {}", script.as_str())];
+            if p.demos > 0 {
+                let ratio = p.demo_ratio.as_ref().map_or("?", |r| r.text.as_str());
+                levers.push(format!(
+                    "demos {} (a {ratio} share of every batch)",
+                    p.demos
+                ));
+            }
+            if let Some(starts) = &p.scripted_starts {
+                levers.push(format!(
+                    "scripted_starts {} (of the training episodes)",
+                    starts.text
+                ));
+            }
+            let _ = writeln!(s, "          {}", levers.join(", "));
+        }
         if i > 0 {
             let _ = writeln!(s, "  transfer {}", fmt_transfer(&st.transfer));
         }

@@ -12,8 +12,8 @@ use crate::num::Num;
 use crate::reward::{Entity, Expr, RewardItem};
 pub use crate::sim::ActionMode;
 pub use crate::vocab::{
-    Cmp, EntCoef, Evaluation, Metric, Origin, Params, Provenance, Reduce, Stage, TargetEntropy,
-    Transfer, Transition,
+    Cmp, EntCoef, Evaluation, Metric, Origin, Params, Provenance, Reduce, Script, Stage,
+    TargetEntropy, Transfer, Transition,
 };
 use serde::{Deserialize, Serialize};
 

@@ -356,11 +356,7 @@ struct Validator {
 }
 
 fn arity(b: Builtin) -> usize {
-    match b {
-        Builtin::Delta | Builtin::Init | Builtin::Abs | Builtin::Norm => 1,
-        Builtin::Dist | Builtin::DistXy | Builtin::Overlap | Builtin::Min | Builtin::Max => 2,
-        Builtin::Clamp => 3,
-    }
+    b.arity()
 }
 
 impl Validator {
@@ -809,6 +805,27 @@ impl Validator {
                     prm.buffer_size, prm.batch_size
                 ),
             );
+        }
+        let share =
+            |n: &Option<crate::num::Num>| n.as_ref().is_none_or(|n| (0.0..=1.0).contains(&n.value));
+        if !share(&prm.demo_ratio) {
+            self.bad(p.key("demo_ratio"), "demo_ratio must be in [0, 1]");
+        }
+        if !share(&prm.scripted_starts) {
+            self.bad(
+                p.key("scripted_starts"),
+                "scripted_starts must be in [0, 1]",
+            );
+        }
+        let starts = prm.scripted_starts.as_ref().is_some_and(|s| s.value > 0.0);
+        if (prm.demos > 0 || starts) && prm.script.is_none() {
+            self.bad(
+                p.key("script"),
+                "demos and scripted_starts need the script they come from",
+            );
+        }
+        if prm.demos > 0 && prm.demo_ratio.is_none() {
+            self.bad(p.key("demo_ratio"), "demos need a demo_ratio");
         }
         if prm.hidden.is_empty() || prm.hidden.contains(&0) {
             self.bad(

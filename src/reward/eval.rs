@@ -200,11 +200,7 @@ impl Expr {
     }
 
     fn call(&self, call: Builtin, args: &[Expr], frames: Frames<'_>) -> Result<Value, EvalError> {
-        let arity = match call {
-            Builtin::Clamp => 3,
-            Builtin::Dist | Builtin::DistXy | Builtin::Overlap | Builtin::Min | Builtin::Max => 2,
-            _ => 1,
-        };
+        let arity = call.arity();
         if args.len() != arity {
             return err(format!(
                 "{call:?} takes {arity} arguments, got {}",
@@ -250,6 +246,16 @@ impl Expr {
                 Ok(Value::Scalar(x.max(lo).min(hi)))
             }
             Builtin::Norm => Ok(Value::Scalar(sum_sq(args[0].eval(frames)?)?.sqrt())),
+            Builtin::Force => {
+                let b = block_index(entity_arg(&args[0])?)?;
+                let f = &frames.now.tip_forces;
+                Ok(Value::Vec3(std::array::from_fn(|i| norm3(f[i][b]))))
+            }
+            Builtin::Grasped => {
+                let b = block_index(entity_arg(&args[0])?)?;
+                let least = scalar(args[1].eval(frames)?, "grasped")?;
+                Ok(Value::Bool(grasped(&frames.now.tip_forces, b, least)))
+            }
         }
     }
 
@@ -265,6 +271,47 @@ impl Expr {
             v => scalar(v, "a success metric"),
         }
     }
+}
+
+fn block_index(e: Entity) -> Result<usize, EvalError> {
+    match e {
+        Entity::Block1 => Ok(0),
+        Entity::Block2 => Ok(1),
+        other => err(format!("expected a block, got {other:?}")),
+    }
+}
+
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// Force directions this far apart or more count as opposite sides of a block: cos 120°.
+/// A pinch with one finger against two (the scripted grasp) has its lone finger's force
+/// about 180° from each of the pair's.
+pub const OPPOSED_COS: f64 = -0.5;
+
+/// Whether two fingertips press on block `b` with at least `least` newtons each from
+/// opposite sides (ManiSkill's `is_grasped` for a three-finger hand: force, then direction).
+pub fn grasped(forces: &[[[f64; 3]; 2]; 3], b: usize, least: f64) -> bool {
+    let mut dirs = [[0.0; 3]; 3];
+    let mut n = 0;
+    for finger in forces {
+        let f = finger[b];
+        let m = norm3(f);
+        if m >= least && m > 0.0 {
+            dirs[n] = [f[0] / m, f[1] / m, f[2] / m];
+            n += 1;
+        }
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let c = dirs[i][0] * dirs[j][0] + dirs[i][1] * dirs[j][1] + dirs[i][2] * dirs[j][2];
+            if c <= OPPOSED_COS {
+                return true;
+            }
+        }
+    }
+    false
 }
 
 fn binary_op(op: BinaryOp, l: Value, r: Value) -> Result<Value, EvalError> {

@@ -129,6 +129,29 @@ pub enum Builtin {
     Clamp,
     /// Euclidean norm of a vector (Vec3, tips as 9 values, joint vectors).
     Norm,
+    /// `force(block)`: the contact force (N) each fingertip presses on the block with, a
+    /// Vec3 with one entry per finger (x: finger 0, y: finger 1, z: finger 2).
+    Force,
+    /// `grasped(block, newtons)`: at least two fingertips press on the block with at least
+    /// `newtons` each, from opposite sides (their force directions more than 120° apart).
+    Grasped,
+}
+
+impl Builtin {
+    /// How many arguments the function takes (one definition for the checker, the plan
+    /// loader and the evaluator).
+    pub fn arity(self) -> usize {
+        match self {
+            Builtin::Clamp => 3,
+            Builtin::Dist
+            | Builtin::DistXy
+            | Builtin::Overlap
+            | Builtin::Min
+            | Builtin::Max
+            | Builtin::Grasped => 2,
+            Builtin::Delta | Builtin::Init | Builtin::Abs | Builtin::Norm | Builtin::Force => 1,
+        }
+    }
 }
 
 /// A compiled expression. Type-correct by construction (the checker ran before lowering);

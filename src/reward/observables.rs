@@ -33,6 +33,10 @@ pub struct Observables {
     pub joint_velocities: [f64; 9],
     pub blocks: [BlockState; 2],
     pub goals: [GoalState; 2],
+    /// Contact force each fingertip (the finger's lower link) exerts on each block,
+    /// `[finger][block]`, N in the world frame, pointing into the block; the mean over the
+    /// control step's physics steps. Zero where they do not touch.
+    pub tip_forces: [[[f64; 3]; 2]; 3],
 }
 
 /// Half-extents of the axis-aligned box around a box of `size` rotated by `q` (x, y, z, w;

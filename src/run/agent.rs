@@ -4,7 +4,9 @@
 
 use crate::env::{Env, EnvError};
 use crate::plan::{Plan, Task, Transfer};
+use crate::reward::Observables;
 use crate::rl::SacConfig;
+use crate::sim::ActionMode;
 use std::fmt;
 use std::path::Path;
 
@@ -49,6 +51,19 @@ pub trait Agent {
         terminated: bool,
         truncated: bool,
     ) -> Result<usize, AgentError>;
+    /// Store a demonstration transition (a scripted job's step) in the learner's
+    /// demonstration buffer: no update, and not counted as the learner's own experience.
+    fn observe_demo(
+        &mut self,
+        _obs: &[f32],
+        _action: &[f32],
+        _reward: f64,
+        _next_obs: &[f32],
+        _terminated: bool,
+        _truncated: bool,
+    ) -> Result<(), AgentError> {
+        Err(AgentError("this learner takes no demonstrations".into()))
+    }
     /// The latest losses and α (called at episode ends).
     fn training_stats(&self) -> Result<TrainingStats, AgentError>;
     /// Start a new stage with `config`, keeping what `transfer` says and resetting the rest.
@@ -71,6 +86,22 @@ pub trait TrainingEnv: Env {
     fn contributions(&self) -> &[f64];
     /// This step's value of the task's success expression.
     fn success(&self) -> f64;
+    /// What a scripted job needs to act here (`None`: this environment has none, e.g. a
+    /// test fake).
+    fn script_view(&self) -> Option<ScriptView<'_>> {
+        None
+    }
+}
+
+/// A task environment as a scripted controller sees it: the world's snapshot and what the
+/// environment's actions command.
+pub struct ScriptView<'a> {
+    pub observables: &'a Observables,
+    pub mode: ActionMode,
+    /// The scene's `action_rate` (`None`: the mode's default).
+    pub rate: Option<f64>,
+    /// Seconds per control step.
+    pub control_dt: f64,
 }
 
 /// Builds the learner of one seed: `(obs_dim, act_dim, first stage's config, seed)`.

@@ -1,7 +1,7 @@
 //! The real learner and world behind the executor's traits: SAC ([`crate::rl::Sac`]) as an
 //! [`Agent`], and the TriFinger task environment as a [`super::TrainingEnv`].
 
-use super::agent::{ActMode, Agent, AgentError, TrainingEnv, TrainingStats};
+use super::agent::{ActMode, Agent, AgentError, ScriptView, TrainingEnv, TrainingStats};
 use super::task_env::TaskEnv;
 use crate::env::EnvError;
 use crate::plan::{Plan, Task, Transfer};
@@ -163,6 +163,15 @@ impl TrainingEnv for TaskEnv {
 
     fn success(&self) -> f64 {
         TaskEnv::success(self)
+    }
+
+    fn script_view(&self) -> Option<ScriptView<'_>> {
+        Some(ScriptView {
+            observables: self.observables(),
+            mode: self.action_mode(),
+            rate: self.action_rate(),
+            control_dt: self.control_dt(),
+        })
     }
 }
 

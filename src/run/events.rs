@@ -9,7 +9,7 @@ use super::error::RunError;
 use super::files::AppendLog;
 use super::transition::Fired;
 use crate::num::Num;
-use crate::plan::{Cmp, Metric, Transfer, Transition};
+use crate::plan::{Cmp, Metric, Script, Transfer, Transition};
 use crate::rl::{EntCoefConfig, SacConfig};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -49,6 +49,18 @@ pub enum Event {
         /// What carried over from the previous stage; `null` for the first stage.
         transfer: Option<Transfer>,
         weights_digest: String,
+    },
+    /// A stage's demonstrations went into the learner's demonstration buffer: `episodes`
+    /// episodes of the stage's script, `steps` environment steps in all (counted in
+    /// `env_steps`, which is the seed's total after them), `success` their mean success.
+    Demonstrations {
+        stage: usize,
+        task: String,
+        script: Script,
+        episodes: u32,
+        steps: u64,
+        env_steps: u64,
+        success: f64,
     },
     /// An evaluation round's means.
     Evaluation {

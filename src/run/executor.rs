@@ -14,7 +14,8 @@ use super::layout::{self, Prepared, RunDir};
 use super::logs::{self, Ended, EpisodeRow, EvalRow};
 use super::params::sac_config;
 use super::progress::{Progress, SeedBar};
-use super::seeds::{episode_seed, eval_seed};
+use super::scripted::ScriptDriver;
+use super::seeds::{demo_seed, episode_seed, eval_seed, scripted_start};
 use super::signal::StopFlag;
 use super::transition::{Fired, TransitionTracker};
 use crate::env::EnvError;
@@ -186,7 +187,7 @@ pub fn run(
         obs_dim,
         act_dim,
         plan_sha256: files::sha256_hex(&plan_bytes),
-        episodes_header: logs::episodes_header(&plan.basis)?,
+        episodes_header: logs::plan_episodes_header(plan)?,
         evals_header: logs::evals_header()?,
     };
 
@@ -499,6 +500,7 @@ impl<'a> Worker<'a> {
             kcacc_version: env!("CARGO_PKG_VERSION").into(),
         })?;
         w.emit_stage_start(None)?;
+        w.seed_demonstrations()?;
         w.checkpoint(CheckpointKind::Start, false)?;
         Ok(w)
     }
@@ -730,6 +732,15 @@ impl<'a> Worker<'a> {
         let episode = self.state.episodes + 1;
         let stage_episode = self.tracker.episodes() + 1;
         self.reset(episode_seed(self.seed, episode), stage_episode)?;
+        let start = self.start_of(episode);
+        if let Some(k) = start {
+            self.scripted_prefix(k, stage_episode)?;
+            // The script's steps are world steps like any other (an interrupted episode
+            // being replayed counted them when it first ran).
+            if self.replay.is_none() {
+                self.state.env_steps += u64::from(k);
+            }
+        }
         let mut acc = EpisodeAcc::new();
         self.component_sums.iter_mut().for_each(|c| *c = 0.0);
         self.actions.clear();
@@ -743,7 +754,7 @@ impl<'a> Worker<'a> {
             wall_before = partial.wall_s;
             self.actions = actions;
         }
-        let max_steps = task.episode_steps;
+        let max_steps = task.episode_steps - start.unwrap_or(0);
         let mut ended = Ended::TimeLimit;
         let mut fatal = None;
         while acc.steps < max_steps {
@@ -865,6 +876,7 @@ impl<'a> Worker<'a> {
             learn_s: acc.learn_s,
             wall_s: wall_before + started.elapsed().as_secs_f64(),
             elapsed_s: self.elapsed(),
+            start_step: self.has_scripted_starts().then_some(start.unwrap_or(0)),
         }
         .record()?;
         self.episodes_log.append(&row)?;
@@ -915,6 +927,16 @@ impl<'a> Worker<'a> {
             });
         }
         Ok(())
+    }
+
+    /// Whether the plan's episode log has the `start_step` column.
+    fn has_scripted_starts(&self) -> bool {
+        self.ctx.plan.stages.iter().any(|s| {
+            s.params
+                .scripted_starts
+                .as_ref()
+                .is_some_and(|x| x.value > 0.0)
+        })
     }
 
     fn eval_due(&self, fired: &Option<Fired>) -> bool {
@@ -1082,7 +1104,109 @@ impl<'a> Worker<'a> {
         self.state.stage = k + 1;
         self.tracker = TransitionTracker::new(&next.transition);
         self.emit_stage_start(Some(true))?;
+        self.seed_demonstrations()?;
         self.checkpoint(CheckpointKind::Stage, false)
+    }
+
+    /// The stage's demonstrations (`demos N` of its `script`), into the learner's
+    /// demonstration buffer before its first training episode. Every step counts in the
+    /// seed's `env_steps`; an environment error in one is fatal (a script that cannot run
+    /// is a broken set-up, not a bad episode).
+    fn seed_demonstrations(&mut self) -> Result<(), RunError> {
+        let params = &self.stage().params;
+        let (Some(script), n) = (params.script, params.demos) else {
+            return Ok(());
+        };
+        if n == 0 {
+            return Ok(());
+        }
+        let stage = self.state.stage;
+        let task = self.task();
+        let env_error = |source: EnvError, episode: u32| RunError::Env {
+            stage: stage + 1,
+            task: task.name.clone(),
+            episode,
+            source,
+        };
+        let mut steps = 0u64;
+        let mut success = 0.0;
+        for j in 0..n {
+            self.reset(demo_seed(self.seed, stage, j), 0)?;
+            let mut driver =
+                ScriptDriver::new(self.env.as_ref(), script).map_err(|e| env_error(e, 0))?;
+            let mut acc = EpisodeAcc::new();
+            while acc.steps < task.episode_steps {
+                let step = driver
+                    .step(self.env.as_mut(), &mut self.action, &mut self.next_obs)
+                    .map_err(|e| env_error(e, 0))?;
+                acc.add_step(step.reward, self.env.success());
+                self.agent
+                    .observe_demo(
+                        &self.obs,
+                        &self.action,
+                        step.reward,
+                        &self.next_obs,
+                        step.terminated,
+                        step.truncated,
+                    )
+                    .map_err(agent_err("demonstrations"))?;
+                std::mem::swap(&mut self.obs, &mut self.next_obs);
+                if step.terminated || step.truncated {
+                    break;
+                }
+            }
+            steps += u64::from(acc.steps);
+            success += acc.success(task.success.reduce);
+        }
+        self.state.env_steps += steps;
+        self.emit(Event::Demonstrations {
+            stage: stage + 1,
+            task: task.name.clone(),
+            script,
+            episodes: n,
+            steps,
+            env_steps: self.state.env_steps,
+            success: success / f64::from(n),
+        })?;
+        self.bar.set_steps(self.state.env_steps);
+        Ok(())
+    }
+
+    /// Play the script's first `k` steps of a scripted start (no learning from them); the
+    /// episode's own step count goes on from there. The script runs in a world it was
+    /// tested in, so an environment error here is fatal, as in the demonstrations.
+    fn scripted_prefix(&mut self, k: u32, stage_episode: u32) -> Result<(), RunError> {
+        let Some(script) = self.stage().params.script else {
+            return Ok(());
+        };
+        let stage = self.state.stage;
+        let task_name = self.task().name.clone();
+        let env_error = |source: EnvError| RunError::Env {
+            stage: stage + 1,
+            task: task_name.clone(),
+            episode: stage_episode,
+            source,
+        };
+        let mut driver = ScriptDriver::new(self.env.as_ref(), script).map_err(env_error)?;
+        for _ in 0..k {
+            driver
+                .step(self.env.as_mut(), &mut self.action, &mut self.obs)
+                .map_err(env_error)?;
+        }
+        Ok(())
+    }
+
+    /// Where training episode `episode` of the current stage begins: `Some(k)` after `k`
+    /// steps of the script (`scripted_starts`), `None` at the reset state.
+    fn start_of(&self, episode: u64) -> Option<u32> {
+        let share = self
+            .stage()
+            .params
+            .scripted_starts
+            .as_ref()
+            .map_or(0.0, |s| s.value);
+        self.stage().params.script?;
+        scripted_start(self.seed, episode, share, self.task().episode_steps)
     }
 
     /// Write a resume checkpoint of the current state (`with_partial`: the episode in

@@ -75,6 +75,12 @@ pub struct EpisodeRow {
     /// Seconds since the seed started, over all sessions.
     #[serde(with = "secs")]
     pub elapsed_s: f64,
+    /// Runs whose plan has scripted starts only: the control step at which the learner took
+    /// over (0: the episode began at the reset state; k: the script took the first k
+    /// steps, which count in `env_steps` but not in `steps`). The column exists only in
+    /// such runs, so the logs of every other run keep their layout.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_step: Option<u32>,
 }
 
 /// One evaluation episode's row of `evals.csv`.
@@ -237,10 +243,22 @@ fn serialize_line<T: Serialize>(row: &T) -> Result<Vec<u8>, RunError> {
         .map_err(|e| RunError::Plan(format!("csv: {}", e.error())))
 }
 
-/// The columns of `episodes.csv` for a plan of this basis.
+/// The column of the learner's first step in runs with scripted starts.
+pub const START_STEP_COLUMN: &str = "start_step";
+
+/// The columns of `episodes.csv` for a plan of this basis (without scripted starts).
 pub fn episode_columns(basis: &[String]) -> Vec<String> {
+    episode_columns_for(basis, false)
+}
+
+/// The columns of `episodes.csv` for a plan of this basis; `scripted_starts`: whether any
+/// stage of the plan has scripted starts (the `start_step` column).
+pub fn episode_columns_for(basis: &[String], scripted_starts: bool) -> Vec<String> {
     let mut cols = Vec::new();
     for &name in field_names::<EpisodeRow>() {
+        if name == START_STEP_COLUMN && !scripted_starts {
+            continue;
+        }
         if name == COMPONENTS_FIELD {
             cols.extend(basis.iter().map(|n| component_column(n)));
         } else {
@@ -260,6 +278,17 @@ pub fn eval_columns() -> Vec<String> {
 
 pub fn episodes_header(basis: &[String]) -> Result<Vec<u8>, RunError> {
     csv_line(episode_columns(basis))
+}
+
+/// The header of `episodes.csv` for `plan`.
+pub fn plan_episodes_header(plan: &crate::plan::Plan) -> Result<Vec<u8>, RunError> {
+    let starts = plan.stages.iter().any(|s| {
+        s.params
+            .scripted_starts
+            .as_ref()
+            .is_some_and(|x| x.value > 0.0)
+    });
+    csv_line(episode_columns_for(&plan.basis, starts))
 }
 
 pub fn evals_header() -> Result<Vec<u8>, RunError> {
@@ -437,6 +466,7 @@ mod tests {
             learn_s: 0.0,
             wall_s: 0.02,
             elapsed_s: 1.0,
+            start_step: None,
         }
     }
 

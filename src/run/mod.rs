@@ -35,6 +35,7 @@ mod outcome;
 mod params;
 mod progress;
 pub mod rollout;
+pub mod scripted;
 mod seeds;
 mod signal;
 pub mod task_env;

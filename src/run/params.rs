@@ -53,6 +53,11 @@ mod tests {
             gradient_steps: 3,
             hidden: vec![64, 32],
             n_step: 3,
+            critic_layer_norm: true,
+            script: Some(crate::plan::Script::Lift),
+            demos: 10,
+            demo_ratio: Some(num("0.25")),
+            scripted_starts: None,
         };
         let c = sac_config(&p);
         assert_eq!(c.learning_rate, 1e-5);

@@ -298,6 +298,11 @@ impl TaskEnv {
         self.action_mode
     }
 
+    /// The scene's `action_rate` (`None`: the action mode's default).
+    pub fn action_rate(&self) -> Option<f64> {
+        self.action_rate
+    }
+
     /// One step with an action in the benchmark's `joint_positions` mode, whatever the
     /// plan's action mode (the scripted and hold policies command joint targets).
     pub fn step_joint_positions(

@@ -9,6 +9,7 @@
 //! fingertip can reach at the block, lifted, and above block_1. While carrying, integrators
 //! on the block's measured position and roll correct slip and sag (docs/simulator.md).
 
+use super::action::{ActionMode, TIP_BOX_HIGH, TIP_BOX_LOW};
 use super::layout::BLOCK_SIZE;
 use super::robot::{self, FINGERS, JOINTS, TIP_RADIUS};
 use crate::reward::Observables;
@@ -259,6 +260,68 @@ impl ScriptedController {
 
     /// Write the next action (9 values in [-1, 1]) for the state `o`.
     pub fn act(&mut self, o: &Observables, action: &mut [f32]) {
+        self.plan_step(o);
+        self.write_action(action);
+    }
+
+    /// The next action in a learner's action mode: the same plan turned into the 9 numbers
+    /// a policy of that mode emits, clipped to [-1, 1] (so a job that passes this way is
+    /// within what the learner can express). `rate` is the scene's `action_rate` (`None`:
+    /// the mode's default).
+    pub fn act_in(
+        &mut self,
+        mode: ActionMode,
+        rate: Option<f64>,
+        o: &Observables,
+        action: &mut [f32],
+    ) {
+        self.plan_step(o);
+        let dt = self.control_dt;
+        let rate = rate.or(mode.default_rate()).unwrap_or(1.0);
+        let put = |action: &mut [f32], k: usize, x: f64| {
+            if let Some(a) = action.get_mut(k) {
+                *a = x.clamp(-1.0, 1.0) as f32;
+            }
+        };
+        match mode {
+            ActionMode::JointPositions => self.write_action(action),
+            ActionMode::TipDeltas => {
+                for i in 0..FINGERS {
+                    for d in 0..3 {
+                        let x = (self.tips_cmd[i][d] - o.tips[i][d]) / (rate * dt);
+                        put(action, 3 * i + d, x);
+                    }
+                }
+            }
+            ActionMode::TipPositions => {
+                for i in 0..FINGERS {
+                    for d in 0..3 {
+                        let (lo, hi) = (TIP_BOX_LOW[d], TIP_BOX_HIGH[d]);
+                        let x = 2.0 * (self.tips_cmd[i][d] - lo) / (hi - lo) - 1.0;
+                        put(action, 3 * i + d, x);
+                    }
+                }
+            }
+            ActionMode::JointDeltas => {
+                for i in 0..FINGERS {
+                    let seed = [
+                        self.q_seed[3 * i],
+                        self.q_seed[3 * i + 1],
+                        self.q_seed[3 * i + 2],
+                    ];
+                    let sol = robot::solve_ik(i, self.tips_cmd[i], seed);
+                    for j in 0..3 {
+                        self.q_seed[3 * i + j] = sol.q[j];
+                        let x = (sol.q[j] - o.joint_positions[3 * i + j]) / (rate * dt);
+                        put(action, 3 * i + j, x);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Advance the phase machine and the commanded fingertip positions by one step.
+    fn plan_step(&mut self, o: &Observables) {
         if !self.started {
             self.started = true;
             self.tips_cmd = o.tips;
@@ -271,7 +334,6 @@ impl ScriptedController {
         for i in 0..FINGERS {
             self.tips_cmd[i] = approach(self.tips_cmd[i], self.tips_goal[i], step);
         }
-        self.write_action(action);
     }
 
     fn start_rise(&mut self, o: &Observables) {

@@ -93,6 +93,9 @@ struct Finger {
     /// Link bodies: upper, middle, lower (the lower one carries the fingertip).
     links: [RigidBodyHandle; 3],
     joints: [MultibodyJointHandle; 3],
+    /// The lower link's colliders (its capsule and the fingertip ball): what touches a
+    /// block when the finger presses on it.
+    distal: [ColliderHandle; 2],
 }
 
 /// The simulated TriFinger two-block world.
@@ -109,6 +112,10 @@ pub struct World {
     joint_vel: [f64; JOINTS],
     /// Joint torques applied at the last physics step (N·m).
     torques: [f64; JOINTS],
+    /// Contact force each finger's lower link exerts on each block, summed over the
+    /// physics steps of the current control step (N, world frame; see `accumulate_forces`).
+    tip_force_sum: [[[f64; 3]; 2]; FINGERS],
+    tip_force_steps: u32,
     control_steps: u64,
     physics_steps: u64,
     /// Set when the physics failed; only a reset clears it.
@@ -170,6 +177,8 @@ impl World {
             joint_pos: [0.0; JOINTS],
             joint_vel: [0.0; JOINTS],
             torques: [0.0; JOINTS],
+            tip_force_sum: [[[0.0; 3]; 2]; FINGERS],
+            tip_force_steps: 0,
             control_steps: 0,
             physics_steps: 0,
             diverged: false,
@@ -246,8 +255,11 @@ impl World {
             let j = k % JOINTS_PER_FINGER;
             *slot = t.clamp(robot::ACTION_LOWER[j], robot::ACTION_UPPER[j]);
         }
+        self.tip_force_sum = [[[0.0; 3]; 2]; FINGERS];
+        self.tip_force_steps = 0;
         for _ in 0..self.config.skip_frame {
             self.physics_step()?;
+            self.accumulate_forces();
         }
         self.control_steps += 1;
         Ok(())
@@ -352,8 +364,40 @@ impl World {
         }
     }
 
+    /// Add this physics step's contact forces of every finger's lower link on every block.
+    /// Rapier's solver impulses are normal impulses along the manifold normal (from
+    /// collider 1 to collider 2) over one physics step; the force on the block is that
+    /// impulse over dt, signed so that it points into the block.
+    fn accumulate_forces(&mut self) {
+        let dt = 1.0 / self.config.physics_hz as f64;
+        for (i, finger) in self.fingers.iter().enumerate() {
+            for (b, block) in self.block_colliders.iter().enumerate() {
+                for c in finger.distal {
+                    let Some(pair) = self.physics.narrow_phase.contact_pair(c, *block) else {
+                        continue;
+                    };
+                    if !pair.has_any_active_contact() {
+                        continue;
+                    }
+                    let j = f64x3(pair.total_impulse());
+                    let sign = if pair.collider2 == *block { 1.0 } else { -1.0 };
+                    for d in 0..3 {
+                        self.tip_force_sum[i][b][d] += sign * j[d] / dt;
+                    }
+                }
+            }
+        }
+        self.tip_force_steps += 1;
+    }
+
     /// Fill the snapshot a reward program reads.
     pub fn observe(&self, out: &mut Observables) {
+        let n = f64::from(self.tip_force_steps.max(1));
+        for i in 0..FINGERS {
+            for b in 0..2 {
+                out.tip_forces[i][b] = self.tip_force_sum[i][b].map(|f| f / n);
+            }
+        }
         out.time = self.time();
         out.joint_positions = self.joint_pos;
         out.joint_velocities = self.joint_vel;
@@ -596,7 +640,7 @@ fn build_finger(w: &mut PhysicsWorld, i: usize) -> Result<Finger, EnvError> {
         )),
         Some(middle),
     );
-    w.insert_collider(
+    let lower_capsule = w.insert_collider(
         link_collider(ColliderBuilder::capsule_from_endpoints(
             vec3(robot::LOWER_LINK_CAPSULE[0]),
             vec3(robot::LOWER_LINK_CAPSULE[1]),
@@ -604,7 +648,7 @@ fn build_finger(w: &mut PhysicsWorld, i: usize) -> Result<Finger, EnvError> {
         )),
         Some(lower),
     );
-    w.insert_collider(
+    let tip_ball = w.insert_collider(
         link_collider(ColliderBuilder::ball(robot::TIP_RADIUS as f32).translation(tip)),
         Some(lower),
     );
@@ -643,5 +687,6 @@ fn build_finger(w: &mut PhysicsWorld, i: usize) -> Result<Finger, EnvError> {
     Ok(Finger {
         links: bodies,
         joints,
+        distal: [lower_capsule, tip_ball],
     })
 }

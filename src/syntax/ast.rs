@@ -247,12 +247,15 @@ pub enum ParamValue {
         items: Vec<NumLit>,
         span: Span,
     },
+    /// A word: `script lift`, `critic_layer_norm true`.
+    Word(Ident),
 }
 
 impl ParamValue {
     pub fn span(&self) -> Span {
         match self {
             ParamValue::Number(n) => n.span,
+            ParamValue::Word(w) => w.span,
             ParamValue::Auto { span, .. } | ParamValue::List { span, .. } => *span,
         }
     }

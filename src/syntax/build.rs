@@ -631,6 +631,7 @@ impl<'t> Builder<'t> {
                         items: v.into_inner().map(|n| self.num(&n)).collect(),
                         span: vspan,
                     },
+                    Rule::ident => ParamValue::Word(ident(v)),
                     _ => ParamValue::Number(self.num(&v)),
                 };
                 ParamEntry { key, value, span }

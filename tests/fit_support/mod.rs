@@ -167,6 +167,7 @@ pub fn write_run(job: &JobRef, stages: &[Vec<f64>], finished: bool) {
                 learn_s: 0.0,
                 wall_s: 0.01,
                 elapsed_s: episode as f64 * 0.01,
+                start_step: None,
             };
             csv.extend(row.record().unwrap());
         }

@@ -33,6 +33,11 @@ pub fn params(name: &str, lr: &str) -> Params {
         gradient_steps: 1,
         hidden: vec![8],
         n_step: 1,
+        critic_layer_norm: false,
+        script: None,
+        demos: 0,
+        demo_ratio: None,
+        scripted_starts: None,
     }
 }
 
