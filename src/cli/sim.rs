@@ -13,6 +13,9 @@ pub enum Policy {
     /// Inverse-kinematics script doing `--script`'s job (default: grasp block_2, lift it,
     /// put it on block_1).
     Scripted,
+    /// The same script through the scene's action mode: the 9 numbers in [-1, 1] a
+    /// learner of that mode emits (what `demos` and `scripted_starts` use).
+    ScriptedActions,
     /// Uniform random actions in [-1, 1] (seeded).
     Random,
     /// The all-zero action (in `joint_positions` mode: every joint at the middle of its
@@ -116,12 +119,14 @@ pub fn run(args: Args) -> Outcome {
 
 /// The library's policy for the command line's.
 pub fn policy(arg: &PolicyArg, script: Script) -> rollout::Policy {
+    let goal = match script {
+        Script::Grasp => ScriptGoal::Grasp,
+        Script::Lift => ScriptGoal::Lift,
+        Script::Stack => ScriptGoal::Stack,
+    };
     match arg {
-        PolicyArg::Named(Policy::Scripted) => rollout::Policy::Scripted(match script {
-            Script::Grasp => ScriptGoal::Grasp,
-            Script::Lift => ScriptGoal::Lift,
-            Script::Stack => ScriptGoal::Stack,
-        }),
+        PolicyArg::Named(Policy::Scripted) => rollout::Policy::Scripted(goal),
+        PolicyArg::Named(Policy::ScriptedActions) => rollout::Policy::ScriptedActions(goal),
         PolicyArg::Named(Policy::Random) => rollout::Policy::Random,
         PolicyArg::Named(Policy::Zero) => rollout::Policy::Zero,
         PolicyArg::Named(Policy::Hold) => rollout::Policy::Hold,

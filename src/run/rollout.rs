@@ -16,6 +16,8 @@ use std::path::{Path, PathBuf};
 pub enum Policy {
     /// The inverse-kinematics script doing this job.
     Scripted(ScriptGoal),
+    /// The same script through the plan's action mode (the numbers a learner emits).
+    ScriptedActions(ScriptGoal),
     /// Uniform random actions in [-1, 1], from a stream seeded by the episode's seed.
     Random,
     /// The all-zero action in the plan's action mode.
@@ -97,6 +99,7 @@ pub struct RolloutSummary {
 #[allow(clippy::large_enum_variant)]
 enum Actor {
     Scripted(ScriptedController),
+    ScriptedActions(ScriptedController),
     /// The `joint_positions` action of the reset pose.
     Hold(Vec<f32>),
     /// A stream of its own, so the actions do not depend on how many draws the reset made.
@@ -127,13 +130,20 @@ pub fn load_policy(path: &Path, env: &TaskEnv) -> Result<Sac, RolloutError> {
 impl Actor {
     fn new(policy: &Policy, env: &TaskEnv, seed: u64) -> Result<Actor, RolloutError> {
         Ok(match policy {
-            Policy::Scripted(goal) => Actor::Scripted(ScriptedController::new(
-                ScriptParams {
-                    goal: *goal,
-                    ..Default::default()
-                },
-                env.control_dt(),
-            )),
+            Policy::Scripted(goal) | Policy::ScriptedActions(goal) => {
+                let c = ScriptedController::new(
+                    ScriptParams {
+                        goal: *goal,
+                        ..Default::default()
+                    },
+                    env.control_dt(),
+                );
+                if matches!(policy, Policy::Scripted(_)) {
+                    Actor::Scripted(c)
+                } else {
+                    Actor::ScriptedActions(c)
+                }
+            }
             Policy::Hold => {
                 let mut a = vec![0.0; env.action_dim()];
                 crate::sim::action::joint_position_action(env.world().joint_targets(), &mut a);
@@ -148,6 +158,12 @@ impl Actor {
     fn act(&mut self, env: &TaskEnv, obs: &[f32], action: &mut [f32]) -> Result<(), String> {
         match self {
             Actor::Scripted(c) => c.act(env.observables(), action),
+            Actor::ScriptedActions(c) => c.act_in(
+                env.action_mode(),
+                env.action_rate(),
+                env.observables(),
+                action,
+            ),
             Actor::Hold(a) => action.copy_from_slice(a),
             Actor::Random(rng) => action
                 .iter_mut()
@@ -167,7 +183,7 @@ impl Actor {
 
     fn phase(&self) -> Option<Phase> {
         match self {
-            Actor::Scripted(c) => Some(c.phase()),
+            Actor::Scripted(c) | Actor::ScriptedActions(c) => Some(c.phase()),
             _ => None,
         }
     }
