@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example bench_sac_throughput -- [--batches 256,1024] [--obs 84,56]
 //!     [--updates 200] [--sb3-python PEER_VENV/bin/python] [--sb3-script PATH] [--composite]
+//!     [--critic-layer-norm] [--compare-layer-norm ROUNDS]
 //! ```
 //! For each observation size and batch: fills a 100k replay buffer with random
 //! transitions, then times env-free updates (`Sac::update`, act 9, nets [256, 256]).
@@ -12,6 +13,11 @@
 //! `sb3_sac_throughput.py` (1 thread; its observation is 56-D) right after and prints the ratio,
 //! plus the same SB3 model's `train()` timed by thread CPU time (robust when other processes
 //! load the machine; ours is reported both ways too).
+//!
+//! `--critic-layer-norm` times learners whose critics have LayerNorm (`SacConfig::
+//! critic_layer_norm`). `--compare-layer-norm ROUNDS` instead times, for each observation size
+//! and batch, a learner without and one with it in alternating rounds (ROUNDS each, best
+//! round kept), so that both see the same machine load, and prints their ratio.
 
 use std::time::Instant;
 
@@ -85,13 +91,14 @@ fn thread_cpu_s() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// (updates/s by wall time, updates/s by thread CPU time), best of three rounds.
-fn bench(obs: usize, batch: usize, updates: usize, kernels: Kernels) -> (f64, f64) {
+/// A learner with a 100k buffer of random transitions, warmed up by 20 updates.
+fn learner(obs: usize, batch: usize, kernels: Kernels, layer_norm: bool) -> Sac {
     let cfg = SacConfig {
         batch_size: batch,
         buffer_size: 100_000,
         learning_starts: usize::MAX,
         hidden: HIDDEN.to_vec(),
+        critic_layer_norm: layer_norm,
         ..SacConfig::default()
     };
     let mut sac = Sac::new(obs, ACT, &cfg, 0, &Device::Cpu).unwrap();
@@ -113,16 +120,62 @@ fn bench(obs: usize, batch: usize, updates: usize, kernels: Kernels) -> (f64, f6
     for _ in 0..20 {
         sac.update().unwrap();
     }
+    sac
+}
+
+/// Seconds per update of one round of `updates` updates: (wall time, thread CPU time).
+fn round(sac: &mut Sac, updates: usize) -> (f64, f64) {
+    let (t, c) = (Instant::now(), thread_cpu_s());
+    for _ in 0..updates {
+        sac.update().unwrap();
+    }
+    (
+        t.elapsed().as_secs_f64() / updates as f64,
+        (thread_cpu_s() - c) / updates as f64,
+    )
+}
+
+/// (updates/s by wall time, updates/s by thread CPU time), best of three rounds.
+fn bench(obs: usize, batch: usize, updates: usize, kernels: Kernels, ln: bool) -> (f64, f64) {
+    let mut sac = learner(obs, batch, kernels, ln);
     let (mut best, mut best_cpu) = (f64::MAX, f64::MAX);
     for _ in 0..3 {
-        let (t, c) = (Instant::now(), thread_cpu_s());
-        for _ in 0..updates {
-            sac.update().unwrap();
-        }
-        best = best.min(t.elapsed().as_secs_f64() / updates as f64);
-        best_cpu = best_cpu.min((thread_cpu_s() - c) / updates as f64);
+        let (w, c) = round(&mut sac, updates);
+        best = best.min(w);
+        best_cpu = best_cpu.min(c);
     }
     (1.0 / best, 1.0 / best_cpu)
+}
+
+/// Without and with critic LayerNorm in alternating rounds: the best updates/s of each
+/// (wall, CPU time), and every round's CPU-time updates/s in order.
+type Compared = ([(f64, f64); 2], Vec<[f64; 2]>);
+
+fn compare_layer_norm(
+    obs: usize,
+    batch: usize,
+    updates: usize,
+    kernels: Kernels,
+    rounds: usize,
+) -> Compared {
+    let mut sacs = [
+        learner(obs, batch, kernels, false),
+        learner(obs, batch, kernels, true),
+    ];
+    let mut best = [(f64::MAX, f64::MAX); 2];
+    let mut each = Vec::new();
+    for r in 0..rounds {
+        let mut this = [0.0; 2];
+        // alternate which goes first, so neither always follows the other
+        let order = if r % 2 == 0 { [0, 1] } else { [1, 0] };
+        for i in order {
+            let (w, c) = round(&mut sacs[i], updates);
+            best[i] = (best[i].0.min(w), best[i].1.min(c));
+            this[i] = 1.0 / c;
+        }
+        each.push(this);
+    }
+    (best.map(|(w, c)| (1.0 / w, 1.0 / c)), each)
 }
 
 const SB3_CPU: &str = r#"
@@ -206,12 +259,20 @@ fn main() {
     } else {
         Kernels::Fused
     };
+    let layer_norm = args.iter().any(|a| a == "--critic-layer-norm");
+    let compare: Option<usize> =
+        arg(&args, "--compare-layer-norm").map(|v| v.parse().expect("a number of rounds"));
     let sb3_python = arg(&args, "--sb3-python");
     let sb3_script =
         arg(&args, "--sb3-script").unwrap_or("../shared/bench/sb3_sac_throughput.py".into());
     println!(
-        "# one thread (CANDLE_NUM_THREADS={}), kernels {kernels:?}, nets {HIDDEN:?}, act {ACT}",
-        std::env::var("CANDLE_NUM_THREADS").unwrap_or_default()
+        "# one thread (CANDLE_NUM_THREADS={}), kernels {kernels:?}, nets {HIDDEN:?}, act {ACT}, \
+         critic LayerNorm {}",
+        std::env::var("CANDLE_NUM_THREADS").unwrap_or_default(),
+        match compare {
+            Some(r) => format!("off and on, alternating, {r} rounds of {updates} updates each"),
+            None => layer_norm.to_string(),
+        }
     );
     if std::env::var("CANDLE_NUM_THREADS").as_deref() != Ok("1") {
         eprintln!("note: CANDLE_NUM_THREADS is not 1 (cargo run sets it); candle's own matmul may use more threads");
@@ -225,10 +286,32 @@ fn main() {
         let (w, c) = sgemm_rate(b, 256, 256);
         println!("sgemm {b}x256x256: {w:.1} GFLOP/s by wall time, {c:.1} by cpu time");
     }
+    if let Some(rounds) = compare {
+        for &obs in &obs_list {
+            for &b in &batches {
+                let ([(w0, c0), (w1, c1)], each) =
+                    compare_layer_norm(obs, b, updates, kernels, rounds.max(1));
+                let rounds: Vec<String> = each
+                    .iter()
+                    .map(|[a, b]| format!("{a:.1}/{b:.1}"))
+                    .collect();
+                println!(
+                    "LAYERNORM obs={obs} batch={b} off_cpu_time_updates_per_s={c0:.1} \
+                     on_cpu_time_updates_per_s={c1:.1} ratio_on_off_cpu={:.3} \
+                     off_updates_per_s={w0:.1} on_updates_per_s={w1:.1} ratio_on_off_wall={:.3} \
+                     rounds_off/on_cpu=[{}]",
+                    c1 / c0,
+                    w1 / w0,
+                    rounds.join(" ")
+                );
+            }
+        }
+        return;
+    }
     let mut ours_56 = std::collections::HashMap::new();
     for &obs in &obs_list {
         for &b in &batches {
-            let (ups, cpu_ups) = bench(obs, b, updates, kernels);
+            let (ups, cpu_ups) = bench(obs, b, updates, kernels, layer_norm);
             let gflop = 2.0 * macs_per_sample(obs, ACT, &HIDDEN) * b as f64 / 1e9;
             let (limit, limit_cpu) = (peak / gflop, peak_cpu / gflop);
             println!(

@@ -202,6 +202,32 @@ fn bad_inputs_are_errors_not_panics() {
     ));
 }
 
+#[test]
+fn demo_ratio_outside_zero_one_is_an_invalid_configuration() {
+    for ratio in [-0.1, 1.5, f64::NAN, f64::INFINITY] {
+        let bad = SacConfig {
+            demo_ratio: ratio,
+            ..small_config()
+        };
+        match Sac::new(4, 2, &bad, 0, &Device::Cpu) {
+            Err(RlError::InvalidConfig { what }) => assert!(what.contains("demo_ratio"), "{what}"),
+            other => panic!("{ratio}: {:?}", other.map(|_| ())),
+        }
+        let mut sac = Sac::new(4, 2, &small_config(), 0, &Device::Cpu).unwrap();
+        assert!(matches!(
+            sac.switch_stage(&bad, &Transfer::EVERYTHING),
+            Err(RlError::InvalidConfig { .. })
+        ));
+    }
+    for ratio in [0.0, 0.5, 1.0] {
+        let ok = SacConfig {
+            demo_ratio: ratio,
+            ..small_config()
+        };
+        assert!(Sac::new(4, 2, &ok, 0, &Device::Cpu).is_ok());
+    }
+}
+
 /// log π of a tanh-squashed Gaussian in f64: log N(u; μ, σ) − log(1 − tanh²u), the last
 /// term written as log sech²u = −2 log cosh u (1 − a² itself cancels badly near |a| = 1).
 fn logp_reference(mu: f64, log_std: f64, eps: f64) -> (f64, f64) {
@@ -382,17 +408,85 @@ fn loading_bad_weight_files_reports_the_path() {
     ));
 }
 
+/// A stream of pendulum demonstrations (a damping controller), in 30-step episodes.
+#[derive(Clone)]
+struct Demos {
+    env: Pendulum,
+    obs: [f32; 3],
+    episode: u64,
+    t: usize,
+}
+
+impl Demos {
+    fn new(episode: u64) -> Demos {
+        let mut env = Pendulum::new();
+        let mut obs = [0f32; 3];
+        env.reset(episode, &mut obs).unwrap();
+        Demos {
+            env,
+            obs,
+            episode,
+            t: 0,
+        }
+    }
+
+    /// The next `steps` steps into `sac.observe_demo` (the last episode may stay unfinished).
+    fn feed(&mut self, sac: &mut Sac, steps: usize) {
+        let mut next = [0f32; 3];
+        for _ in 0..steps {
+            let act = [(-0.5 * self.obs[2]).clamp(-1.0, 1.0)];
+            let st = self.env.step(&act, &mut next).unwrap();
+            self.t += 1;
+            let truncated = st.truncated || self.t % 30 == 0;
+            sac.observe_demo(&self.obs, &act, st.reward as f32, &next, st.terminated, truncated)
+                .unwrap();
+            self.obs = next;
+            if truncated {
+                self.episode += 1;
+                self.env.reset(self.episode, &mut self.obs).unwrap();
+            }
+        }
+    }
+}
+
 #[test]
 fn checkpoint_resume_continues_bit_identically() {
-    let dir = tempfile::tempdir().unwrap();
     let cfg = SacConfig {
         buffer_size: 150,
         ..small_config()
     }; // the ring wraps around
+    resume_continues_bit_identically(&cfg, false);
+}
+
+#[test]
+fn checkpoint_resume_with_demonstrations_and_critic_layer_norm_continues_bit_identically() {
+    let cfg = SacConfig {
+        buffer_size: 150,
+        n_step: 3,
+        critic_layer_norm: true,
+        demo_ratio: 0.5,
+        ..small_config()
+    }; // both rings wrap around, demonstrations pending at the checkpoint
+    resume_continues_bit_identically(&cfg, true);
+}
+
+/// Train, checkpoint, restore, and continue both copies (with more demonstrations when
+/// `demos`): the same actions, statistics and weights.
+fn resume_continues_bit_identically(cfg: &SacConfig, demos: bool) {
+    let dir = tempfile::tempdir().unwrap();
     let mut env_a = Pendulum::new();
-    let mut a = Sac::new(3, 1, &cfg, 3, &Device::Cpu).unwrap();
+    let mut a = Sac::new(3, 1, cfg, 3, &Device::Cpu).unwrap();
     let mut ep_a = 0;
+    let mut demos_a = Demos::new(900);
+    if demos {
+        demos_a.feed(&mut a, 180); // wraps the 150-row ring
+        assert_eq!(a.demo_len(), 150);
+    }
     train(&mut a, &mut env_a, 180, &mut ep_a);
+    if demos {
+        demos_a.feed(&mut a, 44); // ends mid-episode: steps pending at the checkpoint
+    }
+    let mut demos_b = demos_a.clone();
     let ck = dir.path().join("ck");
     a.save_checkpoint(&ck).unwrap();
     let env_at_checkpoint = env_a.clone();
@@ -400,6 +494,8 @@ fn checkpoint_resume_continues_bit_identically() {
     // note: train() restarts the env at the given episode; copy both envs' state instead
     let mut b = Sac::from_checkpoint(&ck, &Device::Cpu).unwrap();
     assert_eq!(a.stats().unwrap(), b.stats().unwrap());
+    assert_eq!(a.demo_buffer(), b.demo_buffer());
+    assert_eq!(b.config(), cfg);
     let mut env_b = env_at_checkpoint;
     let mut ep_b = ep_at_checkpoint;
     // continue both from the same environment state
@@ -430,9 +526,14 @@ fn checkpoint_resume_continues_bit_identically() {
         }
         trace
     };
+    if demos {
+        demos_a.feed(&mut a, 25);
+        demos_b.feed(&mut b, 25);
+    }
     let ta = cont(&mut a, &mut env_a, &mut ep_a);
     let tb = cont(&mut b, &mut env_b, &mut ep_b);
     assert_eq!(ta, tb);
+    assert_eq!(a.demo_buffer(), b.demo_buffer());
     assert_eq!(a.stats().unwrap(), b.stats().unwrap());
     let (pa, pb) = (dir.path().join("a.st"), dir.path().join("b.st"));
     a.save_weights(&pa).unwrap();
@@ -549,10 +650,22 @@ fn stage_switch_resets_what_is_not_transferred() {
 
 #[test]
 fn fused_and_composite_kernels_compute_the_same_training() {
+    fused_and_composite_agree(&small_config());
+}
+
+#[test]
+fn fused_and_composite_kernels_compute_the_same_training_with_critic_layer_norm() {
+    fused_and_composite_agree(&SacConfig {
+        critic_layer_norm: true,
+        ..small_config()
+    });
+}
+
+fn fused_and_composite_agree(cfg: &SacConfig) {
     let mut env = Pendulum::new();
     let mut results = Vec::new();
     for mode in [Kernels::Fused, Kernels::Composite] {
-        let mut sac = Sac::new(3, 1, &small_config(), 21, &Device::Cpu).unwrap();
+        let mut sac = Sac::new(3, 1, cfg, 21, &Device::Cpu).unwrap();
         sac.set_kernels(mode);
         let mut ep = 0;
         train(&mut sac, &mut env, 90, &mut ep);
@@ -609,4 +722,446 @@ fn learns_to_reach_a_target_on_several_seeds() {
             "seed {seed}: {before:.2} → {after:.2}"
         );
     }
+}
+
+/// Deterministic pseudo-random values in [−1, 1).
+fn noise(n: usize, seed: u32) -> Vec<f32> {
+    let mut x = seed.wrapping_mul(2_654_435_761) | 1;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            (x >> 8) as f32 / (1u32 << 23) as f32 - 1.0
+        })
+        .collect()
+}
+
+fn tensor(v: &[f32], shape: &[usize]) -> Tensor {
+    Tensor::from_slice(v, shape, &Device::Cpu).unwrap()
+}
+
+/// LayerNorm + ReLU forward and its three gradients (gain, bias, input) for
+/// `loss = Σ c ⊙ h`: (h, dgain, dbias, dz).
+fn layer_norm_pass(
+    mode: Kernels,
+    z: &[f32],
+    gain: &[f32],
+    beta: &[f32],
+    c: &[f32],
+    (k, rows, o): (usize, usize, usize),
+) -> [Vec<f32>; 4] {
+    let zt = tensor(z, &[k, rows, o]);
+    let (gt, bt) = (tensor(gain, &[k, o]), tensor(beta, &[k, o]));
+    let h = Tensor::zeros((k, rows, o), candle_core::DType::F32, &Device::Cpu).unwrap();
+    kernels::layer_norm_relu_fwd(mode, &h, &zt, &gt, &bt).unwrap();
+    let hv = h.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    // ∂loss/∂(LayerNorm output): c through the ReLU
+    let gy: Vec<f32> = c
+        .iter()
+        .zip(&hv)
+        .map(|(c, h)| if *h > 0.0 { *c } else { 0.0 })
+        .collect();
+    let g = tensor(&gy, &[k, rows, o]);
+    let dgain = Tensor::zeros((k, o), candle_core::DType::F32, &Device::Cpu).unwrap();
+    let dbias = Tensor::zeros((k, o), candle_core::DType::F32, &Device::Cpu).unwrap();
+    kernels::layer_norm_gain_grad(mode, &dgain, &g, &zt).unwrap();
+    kernels::bias_grad(mode, &dbias, &g).unwrap();
+    kernels::layer_norm_bwd(mode, &g, &zt, &gt).unwrap();
+    let flat = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    [hv, flat(&dgain), flat(&dbias), flat(&g)]
+}
+
+/// Inputs whose normalised outputs all keep a distance from the ReLU's kink.
+fn layer_norm_inputs(dims: (usize, usize, usize)) -> [Vec<f32>; 4] {
+    let (k, rows, o) = dims;
+    let z: Vec<f32> = noise(k * rows * o, 3).iter().map(|v| 2.0 * v + 0.5).collect();
+    let gain: Vec<f32> = noise(k * o, 4).iter().map(|v| 1.0 + 0.5 * v).collect();
+    let beta: Vec<f32> = noise(k * o, 5).iter().map(|v| 0.3 * v).collect();
+    let c = noise(k * rows * o, 6);
+    [z, gain, beta, c]
+}
+
+#[test]
+fn layer_norm_kernels_fused_and_composite_agree() {
+    // o = 37: two 16-lane chunks and a tail; rows of both blocks
+    let dims = (2, 5, 37);
+    let [z, gain, beta, c] = layer_norm_inputs(dims);
+    let fused = layer_norm_pass(Kernels::Fused, &z, &gain, &beta, &c, dims);
+    let composite = layer_norm_pass(Kernels::Composite, &z, &gain, &beta, &c, dims);
+    for (name, (f, r)) in ["h", "dgain", "dbias", "dz"]
+        .iter()
+        .zip(fused.iter().zip(&composite))
+    {
+        assert_eq!(f.len(), r.len());
+        let scale = r.iter().fold(1.0f32, |m, v| m.max(v.abs()));
+        for (i, (a, b)) in f.iter().zip(r).enumerate() {
+            assert!((a - b).abs() <= 1e-5 * scale, "{name}[{i}]: {a} vs {b}");
+        }
+    }
+    // the forward by hand: each row has mean β-ish, and h ≥ 0
+    assert!(fused[0].iter().all(|h| *h >= 0.0));
+    assert!(fused[0].iter().any(|h| *h > 0.0) && fused[0].iter().any(|h| *h == 0.0));
+}
+
+/// LayerNorm + ReLU in f64, by hand: (pre-ReLU values, h).
+fn layer_norm_reference(
+    z: &[f32],
+    gain: &[f32],
+    beta: &[f32],
+    (k, rows, o): (usize, usize, usize),
+) -> (Vec<f64>, Vec<f64>) {
+    let mut y = vec![0f64; z.len()];
+    for kb in 0..k {
+        for r in 0..rows {
+            let row = &z[(kb * rows + r) * o..(kb * rows + r + 1) * o];
+            let mean = row.iter().map(|v| *v as f64).sum::<f64>() / o as f64;
+            let var = row.iter().map(|v| (*v as f64 - mean).powi(2)).sum::<f64>() / o as f64;
+            for (c, v) in row.iter().enumerate() {
+                y[(kb * rows + r) * o + c] = gain[kb * o + c] as f64 * (*v as f64 - mean)
+                    / (var + 1e-5).sqrt()
+                    + beta[kb * o + c] as f64;
+            }
+        }
+    }
+    let h = y.iter().map(|v| v.max(0.0)).collect();
+    (y, h)
+}
+
+#[test]
+fn layer_norm_backward_matches_finite_differences() {
+    let dims = (2, 3, 19);
+    let [z, gain, beta, c] = layer_norm_inputs(dims);
+    for mode in [Kernels::Fused, Kernels::Composite] {
+        let [h, dgain, dbias, dz] = layer_norm_pass(mode, &z, &gain, &beta, &c, dims);
+        // the forward against the definition
+        let (_, want) = layer_norm_reference(&z, &gain, &beta, dims);
+        for (i, (a, b)) in h.iter().zip(&want).enumerate() {
+            assert!((*a as f64 - b).abs() < 1e-5, "{mode:?} h[{i}]: {a} vs {b}");
+        }
+        // central differences of loss = Σ c ⊙ h, skipping the entries whose step moves a
+        // value across the ReLU's kink
+        let step = 1e-3f32;
+        let (mut checked, mut skipped) = (0, 0);
+        let base = [z.clone(), gain.clone(), beta.clone()];
+        for (which, name, analytic) in [(0, "z", &dz), (1, "gain", &dgain), (2, "bias", &dbias)] {
+            for (i, want) in analytic.iter().enumerate() {
+                let side = |sign: f32| {
+                    let mut p = base.clone();
+                    p[which][i] += sign * step;
+                    let [h, ..] = layer_norm_pass(mode, &p[0], &p[1], &p[2], &c, dims);
+                    h
+                };
+                let (hp, hm) = (side(1.0), side(-1.0));
+                let crosses = hp
+                    .iter()
+                    .zip(&hm)
+                    .zip(&h)
+                    .any(|((p, m), b)| (*p > 0.0) != (*b > 0.0) || (*m > 0.0) != (*b > 0.0));
+                if crosses {
+                    skipped += 1;
+                    continue;
+                }
+                let loss = |h: &[f32]| -> f64 {
+                    h.iter().zip(&c).map(|(h, c)| *h as f64 * *c as f64).sum()
+                };
+                let fd = (loss(&hp) - loss(&hm)) / (2.0 * step as f64);
+                assert!(
+                    (fd - *want as f64).abs() <= 2e-3 + 1e-2 * fd.abs(),
+                    "{mode:?} {name}[{i}]: finite difference {fd}, backward {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked >= 9 * (checked + skipped) / 10, "{checked} checked, {skipped} skipped");
+    }
+}
+
+#[test]
+fn learns_to_reach_a_target_with_critic_layer_norm() {
+    let cfg = SacConfig {
+        learning_rate: 3e-3,
+        batch_size: 64,
+        buffer_size: 10_000,
+        learning_starts: 100,
+        hidden: vec![32, 32],
+        gamma: 0.9,
+        critic_layer_norm: true,
+        ..SacConfig::default()
+    };
+    for seed in 0..2 {
+        let mut sac = Sac::new(2, 1, &cfg, seed, &Device::Cpu).unwrap();
+        let mut env = PointReach::new();
+        let before = evaluate(&mut sac, &mut env, 20);
+        let mut ep = seed * 1000;
+        train(&mut sac, &mut env, 1500, &mut ep);
+        let after = evaluate(&mut sac, &mut env, 20);
+        assert!(
+            after > -5.0 && after > before + 3.0,
+            "seed {seed}: {before:.2} → {after:.2}"
+        );
+    }
+}
+
+#[test]
+fn learns_to_reach_a_target_with_demonstrations() {
+    let cfg = SacConfig {
+        learning_rate: 3e-3,
+        batch_size: 64,
+        buffer_size: 10_000,
+        learning_starts: 100,
+        hidden: vec![32, 32],
+        gamma: 0.9,
+        demo_ratio: 0.5,
+        ..SacConfig::default()
+    };
+    let mut sac = Sac::new(2, 1, &cfg, 0, &Device::Cpu).unwrap();
+    let mut env = PointReach::new();
+    // 20 scripted episodes walking straight to the target
+    let (mut obs, mut next) = ([0f32; 2], [0f32; 2]);
+    for e in 0..20 {
+        env.reset(50_000 + e, &mut obs).unwrap();
+        loop {
+            let act = [(obs[1] / 0.2).clamp(-1.0, 1.0)];
+            let st = env.step(&act, &mut next).unwrap();
+            sac.observe_demo(&obs, &act, st.reward as f32, &next, false, st.truncated)
+                .unwrap();
+            obs = next;
+            if st.truncated {
+                break;
+            }
+        }
+    }
+    assert_eq!(sac.demo_len(), 400);
+    let before = evaluate(&mut sac, &mut env, 20);
+    let mut ep = 0;
+    train(&mut sac, &mut env, 1500, &mut ep);
+    let after = evaluate(&mut sac, &mut env, 20);
+    assert!(
+        after > -5.0 && after > before + 3.0,
+        "{before:.2} → {after:.2}"
+    );
+    let s = sac.stats().unwrap();
+    assert_eq!((s.env_steps, s.updates), (1500, 1400), "demonstrations count no step");
+}
+
+#[test]
+fn critic_layer_norm_weights_round_trip_and_mismatches_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let ln = SacConfig {
+        critic_layer_norm: true,
+        ..small_config()
+    };
+    let mut a = Sac::new(3, 1, &ln, 7, &Device::Cpu).unwrap();
+    let mut env = Pendulum::new();
+    let mut ep = 0;
+    train(&mut a, &mut env, 120, &mut ep); // LayerNorm gains and biases have moved
+    let p1 = dir.path().join("a.safetensors");
+    a.save_weights(&p1).unwrap();
+    let ta = tensors_of(&p1);
+    let names: Vec<&str> = ta.iter().map(|t| t.0.as_str()).collect();
+    for n in [
+        "critic.l0.ln.weight",
+        "critic.l1.ln.bias",
+        "target.critic.l0.ln.bias",
+        "target.critic.l1.ln.weight",
+    ] {
+        assert!(names.contains(&n), "{n} in {names:?}");
+    }
+    assert!(!names.iter().any(|n| n.starts_with("actor.") && n.contains(".ln.")));
+    assert!(!names.contains(&"critic.l2.ln.weight"), "the output layer has none");
+    let gain = ta.iter().find(|t| t.0 == "critic.l0.ln.weight").unwrap();
+    assert_eq!(gain.1, vec![2, 32]);
+    assert!(
+        gain.2
+            .chunks_exact(4)
+            .any(|b| f32::from_le_bytes(b.try_into().unwrap()) != 1.0),
+        "Adam moved the gains"
+    );
+    let target_gain = ta.iter().find(|t| t.0 == "target.critic.l0.ln.weight").unwrap();
+    assert_ne!(gain.2, target_gain.2, "the targets trail the critics (Polyak)");
+
+    let mut b = Sac::new(3, 1, &ln, 99, &Device::Cpu).unwrap();
+    b.load_weights(&p1).unwrap();
+    let p2 = dir.path().join("b.safetensors");
+    b.save_weights(&p2).unwrap();
+    assert_eq!(ta, tensors_of(&p2));
+    // from_weights reads the LayerNorm from the file's metadata
+    let mut c = Sac::from_weights(&p1, &Device::Cpu).unwrap();
+    assert!(c.config().critic_layer_norm);
+    let p3 = dir.path().join("c.safetensors");
+    c.save_weights(&p3).unwrap();
+    assert_eq!(ta, tensors_of(&p3));
+    let obs = [0.3f32, -0.9, 0.5];
+    let (mut x, mut y) = ([0f32], [0f32]);
+    a.act(&obs, ActMode::Deterministic, &mut x).unwrap();
+    c.act(&obs, ActMode::Deterministic, &mut y).unwrap();
+    assert_eq!(x, y);
+
+    // LayerNorm weights into a learner without, and the other way round: clear errors.
+    let mut plain = Sac::new(3, 1, &small_config(), 0, &Device::Cpu).unwrap();
+    let before = dir.path().join("plain0.safetensors");
+    plain.save_weights(&before).unwrap();
+    match plain.load_weights(&p1) {
+        Err(RlError::Incompatible { path, what }) => {
+            assert_eq!(path, p1);
+            assert!(what.contains("LayerNorm"), "{what}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let after = dir.path().join("plain1.safetensors");
+    plain.save_weights(&after).unwrap();
+    assert_eq!(tensors_of(&before), tensors_of(&after), "a refused file changes nothing");
+    match b.load_weights(&before) {
+        Err(RlError::Incompatible { what, .. }) => assert!(what.contains("LayerNorm"), "{what}"),
+        other => panic!("{other:?}"),
+    }
+
+    // A checkpoint with LayerNorm restores its configuration and networks.
+    let ck = dir.path().join("ck");
+    a.save_checkpoint(&ck).unwrap();
+    let mut d = Sac::from_checkpoint(&ck, &Device::Cpu).unwrap();
+    assert_eq!(d.config(), &ln);
+    assert_eq!(d.stats().unwrap(), a.stats().unwrap());
+    let p4 = dir.path().join("d.safetensors");
+    d.save_weights(&p4).unwrap();
+    assert_eq!(ta, tensors_of(&p4));
+    d.act(&obs, ActMode::Deterministic, &mut y).unwrap();
+    assert_eq!(x, y);
+    // ... and its state does not fit a configuration without LayerNorm.
+    let json = ck.join(kcac::rl::CHECKPOINT_META);
+    let mut meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let config = meta["config"].as_object_mut().unwrap();
+    assert_eq!(config.remove("critic_layer_norm"), Some(true.into()));
+    std::fs::write(&json, serde_json::to_vec(&meta).unwrap()).unwrap();
+    assert!(matches!(
+        plain.load_checkpoint(&ck),
+        Err(RlError::ShapeMismatch { .. })
+    ));
+}
+
+#[test]
+fn stage_switches_keep_layer_norm_with_the_weights() {
+    let ln = SacConfig {
+        critic_layer_norm: true,
+        ..small_config()
+    };
+    let mut sac = Sac::new(3, 1, &ln, 5, &Device::Cpu).unwrap();
+    let mut env = Pendulum::new();
+    let mut ep = 0;
+    train(&mut sac, &mut env, 80, &mut ep);
+    let dir = tempfile::tempdir().unwrap();
+    let (p, q) = (dir.path().join("p"), dir.path().join("q"));
+    sac.save_weights(&p).unwrap();
+    sac.switch_stage(&ln, &Transfer::EVERYTHING).unwrap();
+    sac.save_weights(&q).unwrap();
+    assert_eq!(tensors_of(&p), tensors_of(&q), "the gains and biases carry over");
+    assert!(matches!(
+        sac.switch_stage(&small_config(), &Transfer::EVERYTHING),
+        Err(RlError::Transfer { .. })
+    ));
+    // without the weights the networks are rebuilt, and train
+    sac.switch_stage(&small_config(), &Transfer::NOTHING).unwrap();
+    assert!(!sac.config().critic_layer_norm);
+    train(&mut sac, &mut env, 60, &mut ep);
+    sac.save_weights(&q).unwrap();
+    assert!(!tensors_of(&q).iter().any(|t| t.0.contains(".ln.")));
+    sac.switch_stage(&ln, &Transfer::NOTHING).unwrap();
+    train(&mut sac, &mut env, 60, &mut ep);
+    assert_eq!(sac.stats().unwrap().updates, 30 + 10 + 10);
+}
+
+#[test]
+fn default_learner_files_keep_their_format() {
+    // Without LayerNorm and demonstrations, weights and checkpoints hold exactly what they
+    // held before both settings existed, so old files and new ones are the same format.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = SacConfig {
+        n_step: 2,
+        ..small_config()
+    };
+    let mut sac = Sac::new(3, 1, &cfg, 1, &Device::Cpu).unwrap();
+    let mut env = Pendulum::new();
+    let mut ep = 0;
+    train(&mut sac, &mut env, 75, &mut ep);
+    let ck = dir.path().join("ck");
+    sac.save_checkpoint(&ck).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(ck.join(kcac::rl::CHECKPOINT_META)).unwrap())
+            .unwrap();
+    let keys: Vec<&str> = json.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    let mut keys = keys;
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "act_dim",
+            "actor_adam_t",
+            "buffer_capacity",
+            "buffer_len",
+            "buffer_pos",
+            "config",
+            "critic_adam_t",
+            "env_steps",
+            "format",
+            "log_alpha_adam_t",
+            "obs_dim",
+            "pending_len",
+            "rng_seed",
+            "rng_stream",
+            "rng_word_pos",
+            "seed",
+            "stage_steps",
+            "updates",
+            "version",
+            "ws_updates"
+        ]
+    );
+    let mut config_keys: Vec<&str> = json["config"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    config_keys.sort();
+    assert_eq!(
+        config_keys,
+        [
+            "batch_size",
+            "buffer_size",
+            "ent_coef",
+            "gamma",
+            "gradient_steps",
+            "hidden",
+            "learning_rate",
+            "learning_starts",
+            "n_step",
+            "target_entropy",
+            "tau",
+            "train_freq"
+        ]
+    );
+    let names: Vec<String> = tensors_of(&ck.join(kcac::rl::CHECKPOINT_TENSORS))
+        .into_iter()
+        .map(|t| t.0)
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with("demo")), "{names:?}");
+    let w = dir.path().join("w.safetensors");
+    sac.save_weights(&w).unwrap();
+    assert!(tensors_of(&w).iter().all(|t| !t.0.contains(".ln.")));
+    let bytes = std::fs::read(&w).unwrap();
+    let (_, meta) = safetensors::SafeTensors::read_metadata(&bytes).unwrap();
+    let meta = meta.metadata().clone().unwrap();
+    let mut meta_keys: Vec<&str> = meta.keys().map(|k| k.as_str()).collect();
+    meta_keys.sort();
+    assert_eq!(meta_keys, ["act_dim", "format", "hidden", "obs_dim", "version"]);
+    // A configuration written before the two fields existed still reads, with both off.
+    let old: SacConfig = serde_json::from_value(json["config"].clone()).unwrap();
+    assert_eq!(old, cfg);
+    assert!(!old.critic_layer_norm && old.demo_ratio == 0.0);
+    let mut back = Sac::from_checkpoint(&ck, &Device::Cpu).unwrap();
+    assert_eq!(back.stats().unwrap(), sac.stats().unwrap());
+    assert_eq!(back.demo_len(), 0);
+    train(&mut back, &mut env, 5, &mut ep);
 }

@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, SafeTensors, View};
 use serde::{Deserialize, Serialize};
 
-use super::buffer::ReplayBuffer;
+use super::buffer::{PendingSteps, ReplayBuffer};
 use super::error::{Result, RlError};
 use super::kernels;
 use super::sac::Sac;
@@ -132,6 +132,13 @@ impl Loaded {
         Ok(m.metadata().clone().unwrap_or_default())
     }
 
+    /// The names of every tensor in the file.
+    fn names(&self) -> Result<Vec<String>> {
+        let st = SafeTensors::deserialize(&self.bytes)
+            .map_err(|e| corrupt(&self.path, e.to_string()))?;
+        Ok(st.names().into_iter().map(|n| n.to_string()).collect())
+    }
+
     /// The tensor `name` as f32 values, checked against `shape`.
     fn get(&self, name: &str, shape: &[usize]) -> Result<Vec<f32>> {
         let st = SafeTensors::deserialize(&self.bytes)
@@ -212,6 +219,113 @@ struct Meta {
     /// Steps of the episode in progress not yet stored (n-step returns; 0 without).
     #[serde(default)]
     pending_len: usize,
+    /// The demonstration buffer (its capacity is `buffer_size`): rows stored, the row the
+    /// next push writes, and its pending n-step steps. Absent (0) without demonstrations,
+    /// so those checkpoints are written as before.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    demo_len: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    demo_pos: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    demo_pending_len: usize,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
+}
+
+/// The metadata key that marks critics with LayerNorm (absent: none, as before).
+const LAYER_NORM_KEY: &str = "critic_layer_norm";
+
+/// Tensors of a replay buffer's stored rows, named `{prefix}.obs` etc.
+fn buffer_tensors<'a>(prefix: &str, b: &'a ReplayBuffer) -> Vec<(String, F32View<'a>)> {
+    let (n, o, a) = (b.len, b.obs_dim, b.act_dim);
+    vec![
+        (
+            format!("{prefix}.obs"),
+            F32View::borrowed(vec![n, o], &b.obs[..n * o]),
+        ),
+        (
+            format!("{prefix}.act"),
+            F32View::borrowed(vec![n, a], &b.act[..n * a]),
+        ),
+        (
+            format!("{prefix}.reward"),
+            F32View::borrowed(vec![n], &b.reward[..n]),
+        ),
+        (
+            format!("{prefix}.next_obs"),
+            F32View::borrowed(vec![n, o], &b.next_obs[..n * o]),
+        ),
+        (
+            format!("{prefix}.done"),
+            F32View::borrowed(vec![n], &b.done[..n]),
+        ),
+    ]
+}
+
+/// Pending n-step steps as tensors `{prefix}.obs` etc. (none when nothing is pending).
+fn pending_tensors<'a>(
+    prefix: &str,
+    p: &'a PendingSteps,
+    o: usize,
+    a: usize,
+) -> Vec<(String, F32View<'a>)> {
+    if p.is_empty() {
+        return Vec::new();
+    }
+    let m = p.len();
+    vec![
+        (
+            format!("{prefix}.obs"),
+            F32View::borrowed(vec![m, o], &p.obs),
+        ),
+        (
+            format!("{prefix}.act"),
+            F32View::borrowed(vec![m, a], &p.act),
+        ),
+        (
+            format!("{prefix}.reward"),
+            F32View::borrowed(vec![m], &p.reward),
+        ),
+    ]
+}
+
+/// A buffer of `capacity` rows holding the `len` rows `{prefix}.*` of a checkpoint.
+fn read_buffer(
+    loaded: &Loaded,
+    prefix: &str,
+    (o, a): (usize, usize),
+    capacity: usize,
+    len: usize,
+    pos: usize,
+) -> Result<ReplayBuffer> {
+    let n = len;
+    let mut buf = ReplayBuffer::new(o, a, capacity);
+    buf.obs[..n * o].copy_from_slice(&loaded.get(&format!("{prefix}.obs"), &[n, o])?);
+    buf.act[..n * a].copy_from_slice(&loaded.get(&format!("{prefix}.act"), &[n, a])?);
+    buf.reward[..n].copy_from_slice(&loaded.get(&format!("{prefix}.reward"), &[n])?);
+    buf.next_obs[..n * o].copy_from_slice(&loaded.get(&format!("{prefix}.next_obs"), &[n, o])?);
+    buf.done[..n].copy_from_slice(&loaded.get(&format!("{prefix}.done"), &[n])?);
+    buf.len = n;
+    buf.pos = pos;
+    Ok(buf)
+}
+
+/// `m` pending steps `{prefix}.*` of a checkpoint.
+fn read_pending(
+    loaded: &Loaded,
+    prefix: &str,
+    (o, a): (usize, usize),
+    m: usize,
+) -> Result<PendingSteps> {
+    let mut p = PendingSteps::default();
+    if m > 0 {
+        p.obs = loaded.get(&format!("{prefix}.obs"), &[m, o])?;
+        p.act = loaded.get(&format!("{prefix}.act"), &[m, a])?;
+        p.reward = loaded.get(&format!("{prefix}.reward"), &[m])?;
+    }
+    Ok(p)
 }
 
 impl Sac {
@@ -239,13 +353,17 @@ impl Sac {
     }
 
     fn dims_meta(&self, format: &str) -> HashMap<String, String> {
-        HashMap::from([
+        let mut meta = HashMap::from([
             ("format".to_string(), format.to_string()),
             ("version".to_string(), FORMAT_VERSION.to_string()),
             ("obs_dim".to_string(), self.obs_dim.to_string()),
             ("act_dim".to_string(), self.act_dim.to_string()),
             ("hidden".to_string(), format!("{:?}", self.config.hidden)),
-        ])
+        ]);
+        if self.config.critic_layer_norm {
+            meta.insert(LAYER_NORM_KEY.to_string(), "true".to_string());
+        }
+        meta
     }
 
     /// Write actor, critics, target critics and log α to one safetensors file.
@@ -263,8 +381,8 @@ impl Sac {
     }
 
     /// A learner holding the weights of a file written by [`Sac::save_weights`] (a stage's
-    /// `weights.safetensors`), for acting: its sizes and hidden layers come from the file's
-    /// metadata, the rest of its configuration is the default.
+    /// `weights.safetensors`), for acting: its sizes, hidden layers and critic LayerNorm come
+    /// from the file's metadata, the rest of its configuration is the default.
     pub fn from_weights(path: impl AsRef<Path>, device: &candle_core::Device) -> Result<Sac> {
         let path = path.as_ref();
         let loaded = Loaded::read(path)?;
@@ -281,8 +399,19 @@ impl Sac {
             .get("hidden")
             .and_then(|h| serde_json::from_str(h).ok())
             .ok_or_else(|| corrupt(path, "missing or unreadable `hidden` in the metadata"))?;
+        let critic_layer_norm = match meta.get(LAYER_NORM_KEY).map(|v| v.parse::<bool>()) {
+            None => false,
+            Some(Ok(v)) => v,
+            Some(Err(_)) => {
+                return Err(corrupt(
+                    path,
+                    format!("unreadable `{LAYER_NORM_KEY}` in the metadata"),
+                ))
+            }
+        };
         let config = super::SacConfig {
             hidden,
+            critic_layer_norm,
             ..Default::default()
         };
         let mut sac = Sac::new(size("obs_dim")?, size("act_dim")?, &config, 0, device)?;
@@ -292,6 +421,22 @@ impl Sac {
 
     fn load_weight_tensors(&mut self, loaded: &Loaded) -> Result<()> {
         // Read and check everything first, so a bad file changes nothing.
+        let names = loaded.names()?;
+        if !self.critic_shape.hidden.is_empty() {
+            let file_ln = names.iter().any(|n| n.starts_with("critic.l0.ln."));
+            if file_ln != self.config.critic_layer_norm {
+                let has = |b: bool| if b { "have LayerNorm" } else { "have no LayerNorm" };
+                return Err(RlError::Incompatible {
+                    path: loaded.path.clone(),
+                    what: format!(
+                        "the file's critics {}, this learner's {} (critic_layer_norm = {})",
+                        has(file_ln),
+                        has(self.config.critic_layer_norm),
+                        self.config.critic_layer_norm
+                    ),
+                });
+            }
+        }
         let mut actor = kernels::to_host(&self.actor.flat_values()?)?;
         for s in &self.actor.specs {
             actor[s.offset..s.offset + s.len()].copy_from_slice(&loaded.get(&s.name, &s.shape)?);
@@ -304,6 +449,20 @@ impl Sac {
                 .copy_from_slice(&loaded.get(&format!("target.{}", s.name), &s.shape)?);
         }
         let la = loaded.get("log_alpha", &[1])?;
+        // Every tensor of the file must be one the learner read (no silently dropped layer).
+        let known = |n: &str| {
+            n == "log_alpha"
+                || self.actor.specs.iter().any(|s| s.name == n)
+                || self.critic.specs.iter().any(|s| {
+                    s.name == n || n.strip_prefix("target.") == Some(s.name.as_str())
+                })
+        };
+        if let Some(extra) = names.iter().find(|n| !known(n)) {
+            return Err(RlError::Incompatible {
+                path: loaded.path.clone(),
+                what: format!("tensor `{extra}` is not part of this learner's networks"),
+            });
+        }
         let k = self.kernels;
         kernels::write_host(k, &self.actor.flat_values()?, |d| d.copy_from_slice(&actor))?;
         kernels::write_host(k, &self.critic.flat_values()?, |d| {
@@ -351,37 +510,15 @@ impl Sac {
         ];
         tensors.push(("last_losses".to_string(), F32View::owned(vec![4], &losses)));
         let b = &self.buffer;
-        let (n, o, a) = (b.len, b.obs_dim, b.act_dim);
-        tensors.push((
-            "buffer.obs".into(),
-            F32View::borrowed(vec![n, o], &b.obs[..n * o]),
-        ));
-        tensors.push((
-            "buffer.act".into(),
-            F32View::borrowed(vec![n, a], &b.act[..n * a]),
-        ));
-        tensors.push((
-            "buffer.reward".into(),
-            F32View::borrowed(vec![n], &b.reward[..n]),
-        ));
-        tensors.push((
-            "buffer.next_obs".into(),
-            F32View::borrowed(vec![n, o], &b.next_obs[..n * o]),
-        ));
-        tensors.push((
-            "buffer.done".into(),
-            F32View::borrowed(vec![n], &b.done[..n]),
-        ));
+        let (o, a) = (self.obs_dim, self.act_dim);
+        tensors.extend(buffer_tensors("buffer", b));
         let p = &self.pending;
-        if !p.is_empty() {
-            let m = p.len();
-            tensors.push(("pending.obs".into(), F32View::borrowed(vec![m, o], &p.obs)));
-            tensors.push(("pending.act".into(), F32View::borrowed(vec![m, a], &p.act)));
-            tensors.push((
-                "pending.reward".into(),
-                F32View::borrowed(vec![m], &p.reward),
-            ));
+        tensors.extend(pending_tensors("pending", p, o, a));
+        // Demonstrations only when there are some: without, the file is as before.
+        if !self.demo.is_empty() {
+            tensors.extend(buffer_tensors("demo", &self.demo));
         }
+        tensors.extend(pending_tensors("demo_pending", &self.demo_pending, o, a));
         save_tensors(
             &dir.join(CHECKPOINT_TENSORS),
             tensors,
@@ -409,6 +546,9 @@ impl Sac {
             buffer_len: b.len,
             buffer_pos: b.pos,
             pending_len: p.len(),
+            demo_len: self.demo.len,
+            demo_pos: self.demo.pos,
+            demo_pending_len: self.demo_pending.len(),
         };
         let json = serde_json::to_vec_pretty(&meta).map_err(|e| io_err(dir, e))?;
         write_atomic(&dir.join(CHECKPOINT_META), &json)
@@ -449,6 +589,16 @@ impl Sac {
         {
             return Err(corrupt(&meta_path, "inconsistent replay-buffer counters"));
         }
+        if meta.demo_len > meta.config.buffer_size
+            || meta.demo_pos >= meta.config.buffer_size.max(1)
+            || meta.demo_pending_len > meta.config.n_step
+            || meta.pending_len > meta.config.n_step
+        {
+            return Err(corrupt(
+                &meta_path,
+                "inconsistent demonstration-buffer counters",
+            ));
+        }
         let loaded = Loaded::read(&dir.join(CHECKPOINT_TENSORS))?;
         check_format(&loaded, CHECKPOINT_FORMAT)?;
 
@@ -485,22 +635,27 @@ impl Sac {
         })?;
         fresh.ws.updates = meta.ws_updates;
 
-        let (n, o, a) = (meta.buffer_len, self.obs_dim, self.act_dim);
-        let mut buf = ReplayBuffer::new(o, a, meta.buffer_capacity);
-        buf.obs[..n * o].copy_from_slice(&loaded.get("buffer.obs", &[n, o])?);
-        buf.act[..n * a].copy_from_slice(&loaded.get("buffer.act", &[n, a])?);
-        buf.reward[..n].copy_from_slice(&loaded.get("buffer.reward", &[n])?);
-        buf.next_obs[..n * o].copy_from_slice(&loaded.get("buffer.next_obs", &[n, o])?);
-        buf.done[..n].copy_from_slice(&loaded.get("buffer.done", &[n])?);
-        buf.len = n;
-        buf.pos = meta.buffer_pos;
-        fresh.buffer = buf;
-        let m = meta.pending_len;
-        if m > 0 {
-            fresh.pending.obs = loaded.get("pending.obs", &[m, o])?;
-            fresh.pending.act = loaded.get("pending.act", &[m, a])?;
-            fresh.pending.reward = loaded.get("pending.reward", &[m])?;
+        let dims = (self.obs_dim, self.act_dim);
+        fresh.buffer = read_buffer(
+            &loaded,
+            "buffer",
+            dims,
+            meta.buffer_capacity,
+            meta.buffer_len,
+            meta.buffer_pos,
+        )?;
+        fresh.pending = read_pending(&loaded, "pending", dims, meta.pending_len)?;
+        if meta.demo_len > 0 {
+            fresh.demo = read_buffer(
+                &loaded,
+                "demo",
+                dims,
+                meta.config.buffer_size,
+                meta.demo_len,
+                meta.demo_pos,
+            )?;
         }
+        fresh.demo_pending = read_pending(&loaded, "demo_pending", dims, meta.demo_pending_len)?;
 
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::from_seed(meta.rng_seed);
         rng.set_stream(meta.rng_stream);

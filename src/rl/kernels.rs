@@ -455,6 +455,162 @@ pub fn linear_grad_x(
     assign(gx, &r)
 }
 
+/// LayerNorm's ε (added to the variance; PyTorch's default).
+pub const LAYER_NORM_EPS: f32 = 1e-5;
+
+/// Lanes of the hand-split sums below: independent accumulators let the compiler vectorise
+/// a reduction it may not reorder.
+const LANES: usize = 16;
+
+/// `Σ_c f(a[c], b[c], c[c])` over slices of one length, with [`LANES`] independent partial
+/// sums.
+#[inline(always)]
+fn lane_sum(a: &[f32], b: &[f32], c: &[f32], f: impl Fn(f32, f32, f32) -> f32) -> f32 {
+    let mut acc = [0f32; LANES];
+    let (ca, cb, cc) = (
+        a.chunks_exact(LANES),
+        b.chunks_exact(LANES),
+        c.chunks_exact(LANES),
+    );
+    let mut tail = 0f32;
+    for ((x, y), z) in ca.remainder().iter().zip(cb.remainder()).zip(cc.remainder()) {
+        tail += f(*x, *y, *z);
+    }
+    for ((x, y), z) in ca.zip(cb).zip(cc) {
+        for (j, acc) in acc.iter_mut().enumerate() {
+            *acc += f(x[j], y[j], z[j]);
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+/// Mean and 1/√(variance + ε) of one row (the variance about the mean, divided by n).
+#[inline(always)]
+fn row_stats(z: &[f32]) -> (f32, f32) {
+    let n = z.len() as f32;
+    let mean = lane_sum(z, z, z, |x, _, _| x) / n;
+    let var = lane_sum(z, z, z, |x, _, _| (x - mean) * (x - mean)) / n;
+    (mean, 1.0 / (var + LAYER_NORM_EPS).sqrt())
+}
+
+/// A `[K, o]` parameter's block `k` as a host vector.
+fn block_row(p: &cpu::View<'_>, k: usize, o: usize) -> Vec<f32> {
+    let base = p.offset() + k * p.stride()[0];
+    (0..o).map(|c| p.data[base + c * p.stride()[1]]).collect()
+}
+
+/// The normalised values `(z − mean)/√(var + ε)` over the last axis and `1/√(var + ε)`
+/// (composite path).
+fn layer_norm_parts(z: &Tensor) -> Result<(Tensor, Tensor)> {
+    let mean = z.mean_keepdim(2)?;
+    let centred = z.broadcast_sub(&mean)?;
+    let rstd = centred
+        .sqr()?
+        .mean_keepdim(2)?
+        .affine(1.0, LAYER_NORM_EPS as f64)?
+        .sqrt()?
+        .recip()?;
+    Ok((centred.broadcast_mul(&rstd)?, rstd))
+}
+
+/// LayerNorm then ReLU over the last axis of `z [K, rows, o]`:
+/// `h = max(0, γ[k] ⊙ (z − mean)/√(var + ε) + β[k])`, gain `γ` and bias `β` `[K, o]`.
+pub fn layer_norm_relu_fwd(
+    mode: Kernels,
+    h: &Tensor,
+    z: &Tensor,
+    gain: &Tensor,
+    beta: &Tensor,
+) -> Result<()> {
+    let (kb, rows, o) = z.dims3()?;
+    if mode.fused_on(h) && h.is_contiguous() && z.is_contiguous() && h.dims() == z.dims() {
+        return cpu::run("layer_norm_fwd", h, &[z, gain, beta], |d, l, s| {
+            let z = s[0].contiguous();
+            let base = l.start_offset();
+            for k in 0..kb {
+                let (g, b) = (block_row(&s[1], k, o), block_row(&s[2], k, o));
+                for r in 0..rows {
+                    let off = (k * rows + r) * o;
+                    let zr = &z[off..off + o];
+                    let (mean, rstd) = row_stats(zr);
+                    let dr = &mut d[base + off..base + off + o];
+                    for (((v, &x), &g), &b) in dr.iter_mut().zip(zr).zip(&g).zip(&b) {
+                        *v = ((x - mean) * rstd * g + b).max(0.0);
+                    }
+                }
+            }
+            Ok(())
+        });
+    }
+    let (xhat, _) = layer_norm_parts(z)?;
+    let y = xhat
+        .broadcast_mul(&gain.unsqueeze(1)?)?
+        .broadcast_add(&beta.unsqueeze(1)?)?;
+    assign(h, &y.relu()?)
+}
+
+/// LayerNorm gain gradient: `dγ[k] = Σ_rows g[k] ⊙ x̂[k]`, `g` = ∂loss/∂(LayerNorm output)
+/// `[K, rows, o]`, `x̂` the normalised `z`. (The bias gradient is [`bias_grad`] of `g`.)
+pub fn layer_norm_gain_grad(mode: Kernels, dgain: &Tensor, g: &Tensor, z: &Tensor) -> Result<()> {
+    let (kb, rows, o) = z.dims3()?;
+    if mode.fused_on(dgain) && dgain.is_contiguous() && g.is_contiguous() && z.is_contiguous() {
+        return cpu::run("layer_norm_gain_grad", dgain, &[g, z], |d, l, s| {
+            let (g, z) = (s[0].contiguous(), s[1].contiguous());
+            for k in 0..kb {
+                let dst = &mut d[l.start_offset() + k * o..l.start_offset() + (k + 1) * o];
+                dst.fill(0.0);
+                for r in 0..rows {
+                    let off = (k * rows + r) * o;
+                    let (zr, gr) = (&z[off..off + o], &g[off..off + o]);
+                    let (mean, rstd) = row_stats(zr);
+                    for ((a, &x), &gv) in dst.iter_mut().zip(zr).zip(gr) {
+                        *a += gv * (x - mean) * rstd;
+                    }
+                }
+            }
+            Ok(())
+        });
+    }
+    let (xhat, _) = layer_norm_parts(z)?;
+    assign(dgain, &(g * xhat)?.sum(1)?)
+}
+
+/// LayerNorm input gradient, in place: `g` = ∂loss/∂(LayerNorm output) `[K, rows, o]` becomes
+/// ∂loss/∂z = (1/σ)·(ĝ − mean(ĝ) − x̂ ⊙ mean(ĝ ⊙ x̂)) with ĝ = γ ⊙ g, per row.
+pub fn layer_norm_bwd(mode: Kernels, g: &Tensor, z: &Tensor, gain: &Tensor) -> Result<()> {
+    let (kb, rows, o) = z.dims3()?;
+    if mode.fused_on(g) && g.is_contiguous() && z.is_contiguous() && g.dims() == z.dims() {
+        return cpu::run("layer_norm_bwd", g, &[z, gain], |d, l, s| {
+            let z = s[0].contiguous();
+            let base = l.start_offset();
+            let inv = 1.0 / o as f32;
+            for k in 0..kb {
+                let gain = block_row(&s[1], k, o);
+                for r in 0..rows {
+                    let off = (k * rows + r) * o;
+                    let zr = &z[off..off + o];
+                    let (mean, rstd) = row_stats(zr);
+                    let gr = &mut d[base + off..base + off + o];
+                    let m1 = lane_sum(gr, &gain, zr, |g, gm, _| g * gm) * inv;
+                    let m2 =
+                        lane_sum(gr, &gain, zr, |g, gm, x| g * gm * (x - mean)) * rstd * inv;
+                    for ((v, &x), &gm) in gr.iter_mut().zip(zr).zip(&gain) {
+                        let xhat = (x - mean) * rstd;
+                        *v = rstd * (*v * gm - m1 - xhat * m2);
+                    }
+                }
+            }
+            Ok(())
+        });
+    }
+    let (xhat, rstd) = layer_norm_parts(z)?;
+    let gh = g.broadcast_mul(&gain.unsqueeze(1)?)?;
+    let m1 = gh.mean_keepdim(2)?;
+    let m2 = (&gh * &xhat)?.mean_keepdim(2)?;
+    let r = (gh.broadcast_sub(&m1)? - xhat.broadcast_mul(&m2)?)?.broadcast_mul(&rstd)?;
+    assign(g, &r)
+}
+
 /// `g ← g · [h > 0]`, branch-free so that it vectorises (ReLU masks are unpredictable).
 fn relu_mask(g: &mut [f32], h: &[f32]) {
     for (v, &x) in g.iter_mut().zip(h) {

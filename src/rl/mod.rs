@@ -47,10 +47,29 @@ pub struct SacConfig {
     /// Steps summed into each stored transition's return (n-step returns; 1 = SB3's SAC).
     #[serde(default = "one")]
     pub n_step: usize,
+    /// Every hidden layer of the twin critics (and their targets) is Linear → LayerNorm
+    /// (learned gain and bias, ε 1e-5) → ReLU, as RLPD's critics (Ball et al. 2023). The
+    /// actor is unchanged. Not written when false, so default configurations serialise as
+    /// before.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub critic_layer_norm: bool,
+    /// Share of each batch drawn from the demonstration buffer ([`Sac::observe_demo`]) while
+    /// it holds transitions: round(demo_ratio · batch_size) rows, the rest from the online
+    /// buffer (RLPD's symmetric sampling at 0.5). In [0, 1]; 0 = no demonstrations sampled.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub demo_ratio: f64,
 }
 
 fn one() -> usize {
     1
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for SacConfig {
@@ -69,6 +88,8 @@ impl Default for SacConfig {
             gradient_steps: 1,
             hidden: vec![256, 256],
             n_step: 1,
+            critic_layer_norm: false,
+            demo_ratio: 0.0,
         }
     }
 }

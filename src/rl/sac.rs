@@ -8,7 +8,7 @@ use rand_distr::StandardNormal;
 use super::buffer::{PendingSteps, ReplayBuffer};
 use super::error::{Result, RlError};
 use super::kernels::{self, Kernels};
-use super::nets::{MlpShape, ParamGroup};
+use super::nets::{Init, MlpShape, ParamGroup};
 use super::{EntCoefConfig, SacConfig};
 
 /// How [`Sac::act`] chooses an action.
@@ -93,6 +93,8 @@ pub(crate) struct UpdateWs {
     /// `[2b, act+1]`: squashed policy action | log-probability.
     pub pi: Tensor,
     pub critic_acts: Vec<Tensor>,
+    /// With critic LayerNorm: the hidden layers' values before normalisation.
+    pub critic_pre: Vec<Tensor>,
     pub critic_g: Vec<Tensor>,
     /// `[2, b]` views of the critic output and of its gradient.
     pub q: Tensor,
@@ -104,6 +106,9 @@ pub(crate) struct UpdateWs {
     pub critic_loss: Tensor,
     pub actor_loss: Tensor,
     pub idx: Vec<usize>,
+    /// Rows `0..demo_rows` of the latest batch came from the demonstration buffer (their
+    /// `idx` index it), the rest from the online buffer.
+    pub demo_rows: usize,
     /// Updates run with these tensors (their losses are meaningless before the first).
     pub updates: u64,
 }
@@ -139,6 +144,11 @@ pub struct Sac {
     pub(crate) buffer: ReplayBuffer,
     /// With `n_step` > 1: the episode's latest steps, not yet in the buffer.
     pub(crate) pending: PendingSteps,
+    /// Demonstrations ([`Sac::observe_demo`]), sampled by `demo_ratio`; emptied by every
+    /// stage switch. Same capacity as the online buffer (pages are touched only when written).
+    pub(crate) demo: ReplayBuffer,
+    /// The demonstration episode's steps not yet stored (its own n-step accumulator).
+    pub(crate) demo_pending: PendingSteps,
     pub(crate) rng: ChaCha8Rng,
     pub(crate) env_steps: u64,
     pub(crate) stage_steps: u64,
@@ -184,6 +194,9 @@ pub(crate) fn validate_config(c: &SacConfig) -> Result<()> {
             return bad(format!("{name} must be at least 1"));
         }
     }
+    if !(c.demo_ratio.is_finite() && (0.0..=1.0).contains(&c.demo_ratio)) {
+        return bad(format!("demo_ratio must lie in [0, 1], got {}", c.demo_ratio));
+    }
     if !(1..=1000).contains(&c.n_step) {
         return bad(format!("n_step must lie in 1..=1000, got {}", c.n_step));
     }
@@ -214,6 +227,7 @@ impl UpdateWs {
         let actor_g = actor.activations(b, dev)?;
         let g_head = actor_g.last().cloned().expect("an MLP has an output layer");
         let critic_acts = critic.activations(b, dev)?;
+        let critic_pre = critic.pre_activations(b, dev)?;
         let critic_g = critic.activations(b, dev)?;
         let q = critic_acts
             .last()
@@ -236,6 +250,7 @@ impl UpdateWs {
             g_head,
             pi: z(&[2 * b, act + 1])?,
             critic_acts,
+            critic_pre,
             critic_g,
             q,
             g_q,
@@ -245,6 +260,7 @@ impl UpdateWs {
             critic_loss: z(&[1])?,
             actor_loss: z(&[1])?,
             idx: vec![0; b],
+            demo_rows: 0,
             updates: 0,
         })
     }
@@ -262,22 +278,73 @@ impl ActWs {
     }
 }
 
-fn shapes(obs: usize, act: usize, hidden: &[usize]) -> (MlpShape, MlpShape) {
+fn shapes(obs: usize, act: usize, config: &SacConfig) -> (MlpShape, MlpShape) {
     let actor = MlpShape {
         name: "actor",
         blocks: 1,
         inputs: vec![("obs", obs)],
-        hidden: hidden.to_vec(),
+        hidden: config.hidden.clone(),
         out: 2 * act,
+        layer_norm: false,
     };
     let critic = MlpShape {
         name: "critic",
         blocks: 2,
         inputs: vec![("obs", obs), ("act", act)],
-        hidden: hidden.to_vec(),
+        hidden: config.hidden.clone(),
         out: 1,
+        layer_norm: config.critic_layer_norm,
     };
     (actor, critic)
+}
+
+/// Check one transition's lengths and values.
+fn check_transition(
+    sac: &Sac,
+    obs: &[f32],
+    action: &[f32],
+    reward: f32,
+    next_obs: &[f32],
+) -> Result<()> {
+    check_len("observation", obs, sac.obs_dim)?;
+    check_len("action", action, sac.act_dim)?;
+    check_len("next observation", next_obs, sac.obs_dim)?;
+    if !reward.is_finite() {
+        return Err(RlError::NonFinite {
+            what: "reward",
+            index: 0,
+        });
+    }
+    Ok(())
+}
+
+/// Store one step into `buffer`, through `pending` with n-step returns: a transition is
+/// stored once `n_step` steps are pending, and an episode's end flushes the rest.
+#[allow(clippy::too_many_arguments)]
+fn store_step(
+    buffer: &mut ReplayBuffer,
+    pending: &mut PendingSteps,
+    config: &SacConfig,
+    obs: &[f32],
+    action: &[f32],
+    reward: f32,
+    next_obs: &[f32],
+    terminated: bool,
+    truncated: bool,
+) {
+    if config.n_step <= 1 {
+        buffer.push(obs, action, reward, next_obs, terminated);
+    } else {
+        pending.push(obs, action, reward);
+        let gamma = config.gamma;
+        if terminated || truncated {
+            while !pending.is_empty() {
+                pending.store_oldest(buffer, next_obs, terminated, gamma);
+            }
+        } else if pending.len() >= config.n_step {
+            pending.store_oldest(buffer, next_obs, false, gamma);
+        }
+    }
 }
 
 fn check_len(what: &'static str, v: &[f32], expected: usize) -> Result<()> {
@@ -313,12 +380,15 @@ impl Sac {
             });
         }
         let kernels = Kernels::Fused;
-        let (actor_shape, critic_shape) = shapes(obs_dim, act_dim, &config.hidden);
+        let (actor_shape, critic_shape) = shapes(obs_dim, act_dim, config);
         let actor = ParamGroup::new(actor_shape.param_shapes(), device)?;
         let critic = ParamGroup::new(critic_shape.param_shapes(), device)?;
         let target = Tensor::zeros(critic.n, DType::F32, device)?;
         let target_views = critic.views_of(&target)?;
-        let log_alpha = ParamGroup::new(vec![("log_alpha".into(), vec![1], 1)], device)?;
+        let log_alpha = ParamGroup::new(
+            vec![("log_alpha".into(), vec![1], Init::Uniform { fan_in: 1 })],
+            device,
+        )?;
         let alpha = Tensor::zeros(1, DType::F32, device)?;
         let ws = UpdateWs::new(
             config.batch_size,
@@ -346,6 +416,8 @@ impl Sac {
             alpha,
             buffer: ReplayBuffer::new(obs_dim, act_dim, config.buffer_size),
             pending: PendingSteps::default(),
+            demo: ReplayBuffer::new(obs_dim, act_dim, config.buffer_size),
+            demo_pending: PendingSteps::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
             env_steps: 0,
             stage_steps: 0,
@@ -429,7 +501,7 @@ impl Sac {
         let ws = &self.act_ws;
         kernels::write_host(k, &ws.obs, |d| d.copy_from_slice(obs))?;
         self.actor_shape
-            .forward(k, &self.actor.values, &[&ws.obs], &ws.acts)?;
+            .forward(k, &self.actor.values, &[&ws.obs], &ws.acts, &[])?;
         let head = ws
             .acts
             .last()
@@ -467,30 +539,18 @@ impl Sac {
         terminated: bool,
         truncated: bool,
     ) -> Result<UpdateInfo> {
-        check_len("observation", obs, self.obs_dim)?;
-        check_len("action", action, self.act_dim)?;
-        check_len("next observation", next_obs, self.obs_dim)?;
-        if !reward.is_finite() {
-            return Err(RlError::NonFinite {
-                what: "reward",
-                index: 0,
-            });
-        }
-        if self.config.n_step <= 1 {
-            self.buffer.push(obs, action, reward, next_obs, terminated);
-        } else {
-            self.pending.push(obs, action, reward);
-            let gamma = self.config.gamma;
-            if terminated || truncated {
-                while !self.pending.is_empty() {
-                    self.pending
-                        .store_oldest(&mut self.buffer, next_obs, terminated, gamma);
-                }
-            } else if self.pending.len() >= self.config.n_step {
-                self.pending
-                    .store_oldest(&mut self.buffer, next_obs, false, gamma);
-            }
-        }
+        check_transition(self, obs, action, reward, next_obs)?;
+        store_step(
+            &mut self.buffer,
+            &mut self.pending,
+            &self.config,
+            obs,
+            action,
+            reward,
+            next_obs,
+            terminated,
+            truncated,
+        );
         self.env_steps += 1;
         self.stage_steps += 1;
         let mut info = UpdateInfo::default();
@@ -505,9 +565,65 @@ impl Sac {
         Ok(info)
     }
 
-    /// Run one gradient update now (critics, actor, α, targets) on a sampled batch.
+    /// Store a demonstration transition in the demonstration buffer, through its own n-step
+    /// accumulator (as [`Sac::observe`] does for online steps). Runs no update and counts
+    /// no step: `learning_starts`, `train_freq` and the step counters see online steps only.
+    /// Updates sample demonstrations by `demo_ratio`; a stage switch empties the buffer.
+    pub fn observe_demo(
+        &mut self,
+        obs: &[f32],
+        action: &[f32],
+        reward: f32,
+        next_obs: &[f32],
+        terminated: bool,
+        truncated: bool,
+    ) -> Result<()> {
+        check_transition(self, obs, action, reward, next_obs)?;
+        store_step(
+            &mut self.demo,
+            &mut self.demo_pending,
+            &self.config,
+            obs,
+            action,
+            reward,
+            next_obs,
+            terminated,
+            truncated,
+        );
+        Ok(())
+    }
+
+    /// Transitions in the demonstration buffer.
+    pub fn demo_len(&self) -> usize {
+        self.demo.len()
+    }
+
+    /// The demonstration buffer (read-only).
+    pub fn demo_buffer(&self) -> &ReplayBuffer {
+        &self.demo
+    }
+
+    /// Rows of a batch of `b` drawn from the demonstration buffer.
+    fn demo_rows(&self, b: usize) -> usize {
+        if self.demo.is_empty() || self.config.demo_ratio <= 0.0 {
+            0
+        } else if self.buffer.is_empty() {
+            // Sampling is with replacement (as SB3), so any non-empty online buffer can give
+            // its share; only an empty one (an update before the first online step, e.g.
+            // pre-training on demonstrations as RLPD's `pretrain_steps`) takes the whole
+            // batch from the demonstrations.
+            b
+        } else {
+            ((self.config.demo_ratio * b as f64).round() as usize).min(b)
+        }
+    }
+
+    /// Run one gradient update now (critics, actor, α, targets) on a sampled batch: with
+    /// demonstrations and `demo_ratio` > 0, its first round(demo_ratio · batch) rows from
+    /// the demonstration buffer, the rest from the online buffer.
     pub fn update(&mut self) -> Result<()> {
-        if self.buffer.is_empty() {
+        let nd = self.demo_rows(self.ws.b);
+        if nd < self.ws.b && self.buffer.is_empty() {
             return Err(RlError::InvalidConfig {
                 what: "cannot update from an empty replay buffer".into(),
             });
@@ -517,28 +633,41 @@ impl Sac {
         let target_entropy = self.target_entropy();
         let ws = &mut self.ws;
         let b = ws.b;
-        self.buffer.sample_indices(&mut self.rng, &mut ws.idx);
-        let (buf, idx) = (&self.buffer, &ws.idx);
+        // Demonstration rows first (RLPD's batch holds both halves, interleaved).
+        if nd > 0 {
+            self.demo.sample_indices(&mut self.rng, &mut ws.idx[..nd]);
+        }
+        if nd < b {
+            self.buffer
+                .sample_indices(&mut self.rng, &mut ws.idx[nd..]);
+        }
+        ws.demo_rows = nd;
+        let (online, demo, idx) = (&self.buffer, &self.demo, &ws.idx);
+        let row = |r: usize| if r < nd { (demo, idx[r]) } else { (online, idx[r]) };
         kernels::write_host(k, &ws.obs2, |d| {
             let (first, second) = d.split_at_mut(b * o);
-            for (r, &i) in idx.iter().enumerate() {
+            for r in 0..b {
+                let (buf, i) = row(r);
                 first[r * o..(r + 1) * o].copy_from_slice(&buf.obs[i * o..(i + 1) * o]);
                 second[r * o..(r + 1) * o].copy_from_slice(&buf.next_obs[i * o..(i + 1) * o]);
             }
         })?;
         kernels::write_host(k, &ws.act, |d| {
-            for (r, &i) in idx.iter().enumerate() {
+            for r in 0..b {
+                let (buf, i) = row(r);
                 d[r * a..(r + 1) * a].copy_from_slice(&buf.act[i * a..(i + 1) * a]);
             }
         })?;
         kernels::write_host(k, &ws.reward, |d| {
-            for (r, &i) in idx.iter().enumerate() {
-                d[r] = buf.reward[i];
+            for (r, v) in d.iter_mut().enumerate() {
+                let (buf, i) = row(r);
+                *v = buf.reward[i];
             }
         })?;
         kernels::write_host(k, &ws.done, |d| {
-            for (r, &i) in idx.iter().enumerate() {
-                d[r] = buf.done[i];
+            for (r, v) in d.iter_mut().enumerate() {
+                let (buf, i) = row(r);
+                *v = buf.done[i];
             }
         })?;
         let rng = &mut self.rng;
@@ -552,7 +681,7 @@ impl Sac {
         let obs = ws.obs2.narrow(0, 0, b)?;
         let next_obs = ws.obs2.narrow(0, b, b)?;
         self.actor_shape
-            .forward(k, &self.actor.values, &[&ws.obs2], &ws.actor_acts)?;
+            .forward(k, &self.actor.values, &[&ws.obs2], &ws.actor_acts, &[])?;
         let head = ws
             .actor_acts
             .last()
@@ -596,6 +725,7 @@ impl Sac {
             &self.target_views,
             &[&next_obs, &pi_next],
             &ws.critic_acts,
+            &ws.critic_pre,
         )?;
         kernels::td_target(
             k,
@@ -609,7 +739,13 @@ impl Sac {
         )?;
 
         // Critic step.
-        cs.forward(k, &self.critic.values, &[&obs, &ws.act], &ws.critic_acts)?;
+        cs.forward(
+            k,
+            &self.critic.values,
+            &[&obs, &ws.act],
+            &ws.critic_acts,
+            &ws.critic_pre,
+        )?;
         kernels::critic_loss_grad(k, &ws.g_q, &ws.critic_loss, &ws.q, &ws.y)?;
         let g_out = ws.critic_g.last().expect("output layer");
         cs.backward(
@@ -618,6 +754,7 @@ impl Sac {
             Some(&self.critic.grads),
             &[&obs, &ws.act],
             &ws.critic_acts,
+            &ws.critic_pre,
             g_out,
             &ws.critic_g[..cs.layers() - 1],
             &[],
@@ -625,7 +762,13 @@ impl Sac {
         self.critic.adam_step(k, self.config.learning_rate)?;
 
         // Actor step through the updated critics (only ∂Q/∂action is needed from them).
-        cs.forward(k, &self.critic.values, &[&obs, &pi_obs], &ws.critic_acts)?;
+        cs.forward(
+            k,
+            &self.critic.values,
+            &[&obs, &pi_obs],
+            &ws.critic_acts,
+            &ws.critic_pre,
+        )?;
         kernels::actor_q_grad(k, &ws.g_q, &ws.actor_loss, &ws.q, &logp_obs, &self.alpha)?;
         cs.backward(
             k,
@@ -633,6 +776,7 @@ impl Sac {
             None,
             &[&obs, &pi_obs],
             &ws.critic_acts,
+            &ws.critic_pre,
             g_out,
             &ws.critic_g[..cs.layers() - 1],
             &[None, Some(&ws.g_act)],
@@ -648,6 +792,7 @@ impl Sac {
             Some(&self.actor.grads),
             &[&obs],
             &ws.actor_acts_obs,
+            &[],
             &ws.g_head,
             &ws.actor_g[..asz.layers() - 1],
             &[],
@@ -667,7 +812,8 @@ impl Sac {
     }
 
     /// Start a new curriculum stage with `config`; `transfer` says what carries over.
-    /// Every new hyper-parameter takes effect from the next call on.
+    /// Every new hyper-parameter takes effect from the next call on. The demonstration
+    /// buffer always starts empty (a stage seeds its own demonstrations).
     pub fn switch_stage(&mut self, config: &SacConfig, transfer: &Transfer) -> Result<()> {
         validate_config(config)?;
         if transfer.weights && config.hidden != self.config.hidden {
@@ -678,13 +824,24 @@ impl Sac {
                 ),
             });
         }
-        let old_hidden = self.config.hidden.clone();
+        if transfer.weights && config.critic_layer_norm != self.config.critic_layer_norm {
+            return Err(RlError::Transfer {
+                what: format!(
+                    "weights cannot carry over from critic_layer_norm {} to {}",
+                    self.config.critic_layer_norm, config.critic_layer_norm
+                ),
+            });
+        }
+        let reshape = config.hidden != self.config.hidden
+            || config.critic_layer_norm != self.config.critic_layer_norm;
         self.config = config.clone();
         // Stages end at episode ends, where nothing is pending; a caller that never said an
         // episode ended must not leak its steps into the next stage's returns.
         self.pending = PendingSteps::default();
-        if config.hidden != old_hidden {
-            let (actor_shape, critic_shape) = shapes(self.obs_dim, self.act_dim, &config.hidden);
+        self.demo = ReplayBuffer::new(self.obs_dim, self.act_dim, config.buffer_size);
+        self.demo_pending = PendingSteps::default();
+        if reshape {
+            let (actor_shape, critic_shape) = shapes(self.obs_dim, self.act_dim, config);
             self.actor = ParamGroup::new(actor_shape.param_shapes(), &self.device)?;
             self.critic = ParamGroup::new(critic_shape.param_shapes(), &self.device)?;
             self.target = Tensor::zeros(self.critic.n, DType::F32, &self.device)?;

@@ -6,13 +6,16 @@ use super::kernels::{self, Kernels};
 use super::sac::Sac;
 use super::{EntCoefConfig, SacConfig};
 
-/// A block MLP evaluated with plain candle ops on `Var`s (autograd-capable).
+/// A block MLP evaluated with plain candle ops on `Var`s (autograd-capable); with
+/// `layer_norm`, every hidden layer is Linear → LayerNorm (ε 1e-5, gain and bias after the
+/// layer's bias in the parameter list) → ReLU.
 fn mlp(
     params: &[Tensor],
     inputs: &[&Tensor],
     block: usize,
     n_inputs: usize,
     layers: usize,
+    layer_norm: bool,
 ) -> candle_core::Result<Tensor> {
     let mut h: Option<Tensor> = None;
     let mut idx = 0;
@@ -35,7 +38,23 @@ fn mlp(
         let b = params[idx + n_w].get(block)?;
         idx += n_w + 1;
         let y = z.unwrap().broadcast_add(&b)?;
-        h = Some(if l + 1 < layers { y.relu()? } else { y });
+        h = Some(if l + 1 < layers {
+            let y = if layer_norm {
+                let (gain, beta) = (params[idx].get(block)?, params[idx + 1].get(block)?);
+                idx += 2;
+                let centred = y.broadcast_sub(&y.mean_keepdim(1)?)?;
+                let std = (centred.sqr()?.mean_keepdim(1)? + 1e-5)?.sqrt()?;
+                centred
+                    .broadcast_div(&std)?
+                    .broadcast_mul(&gain)?
+                    .broadcast_add(&beta)?
+            } else {
+                y
+            };
+            y.relu()?
+        } else {
+            y
+        });
     }
     Ok(h.unwrap())
 }
@@ -65,13 +84,35 @@ fn close(name: &str, got: &[f32], want: &[f32]) {
     }
 }
 
-fn check_update_gradients(mode: Kernels) {
+/// Move the LayerNorm gains and biases (of the critics and their targets) off their
+/// initial 1 and 0, so that the gradients see a gain that matters.
+fn perturb_layer_norms(sac: &Sac) {
+    let specs = sac.critic.specs.clone();
+    for flat in [sac.critic.flat_values().unwrap(), sac.target.clone()] {
+        kernels::write_host(Kernels::Composite, &flat, |d| {
+            for s in specs.iter().filter(|s| s.name.contains(".ln.")) {
+                for (i, v) in d[s.offset..s.offset + s.len()].iter_mut().enumerate() {
+                    let w = (i as f32 * 1.7 + s.offset as f32).sin();
+                    *v = if s.name.ends_with("weight") {
+                        1.0 + 0.4 * w
+                    } else {
+                        0.3 * w
+                    };
+                }
+            }
+        })
+        .unwrap();
+    }
+}
+
+fn check_update_gradients(mode: Kernels, layer_norm: bool) {
     let cfg = SacConfig {
         batch_size: 6,
         buffer_size: 50,
         learning_starts: 1000,
         hidden: vec![5, 4],
         ent_coef: EntCoefConfig::Auto { init: 0.7 },
+        critic_layer_norm: layer_norm,
         ..SacConfig::default()
     };
     let (o, a) = (3, 2);
@@ -88,6 +129,9 @@ fn check_update_gradients(mode: Kernels) {
         let nobs = [next(), next(), next()];
         sac.observe(&obs, &act, next(), &nobs, i % 7 == 3, false)
             .unwrap();
+    }
+    if layer_norm {
+        perturb_layer_norms(&sac);
     }
     let actor0 = kernels::to_host(&sac.actor.flat_values().unwrap()).unwrap();
     let critic0 = kernels::to_host(&sac.critic.flat_values().unwrap()).unwrap();
@@ -108,7 +152,7 @@ fn check_update_gradients(mode: Kernels) {
     let actor_vars = vars(&actor0, &sac.actor.specs);
     let actor_p: Vec<Tensor> = actor_vars.iter().map(|v| v.as_tensor().clone()).collect();
     let squash = |x: &Tensor, e: &Tensor| -> (Tensor, Tensor) {
-        let head = mlp(&actor_p, &[x], 0, 1, layers).unwrap();
+        let head = mlp(&actor_p, &[x], 0, 1, layers, false).unwrap();
         let mu = head.narrow(1, 0, a).unwrap();
         let ls = head.narrow(1, a, a).unwrap().clamp(-20f32, 2f32).unwrap();
         let u = (&mu + (ls.exp().unwrap() * e).unwrap()).unwrap();
@@ -136,7 +180,14 @@ fn check_update_gradients(mode: Kernels) {
         .collect();
     let qt: Vec<Tensor> = (0..2)
         .map(|k| {
-            mlp(&target_p, &[&next_obs, &pi_next.detach()], k, 2, layers)
+            mlp(
+                &target_p,
+                &[&next_obs, &pi_next.detach()],
+                k,
+                2,
+                layers,
+                layer_norm,
+            )
                 .unwrap()
                 .squeeze(1)
                 .unwrap()
@@ -156,7 +207,7 @@ fn check_update_gradients(mode: Kernels) {
     let critic_p: Vec<Tensor> = critic_vars.iter().map(|v| v.as_tensor().clone()).collect();
     let mut loss: Option<Tensor> = None;
     for k in 0..2 {
-        let q = mlp(&critic_p, &[&obs, &ws.act], k, 2, layers)
+        let q = mlp(&critic_p, &[&obs, &ws.act], k, 2, layers, layer_norm)
             .unwrap()
             .squeeze(1)
             .unwrap();
@@ -187,7 +238,7 @@ fn check_update_gradients(mode: Kernels) {
         .collect();
     let q: Vec<Tensor> = (0..2)
         .map(|k| {
-            mlp(&post_p, &[&obs, &pi], k, 2, layers)
+            mlp(&post_p, &[&obs, &pi], k, 2, layers, layer_norm)
                 .unwrap()
                 .squeeze(1)
                 .unwrap()
@@ -225,12 +276,22 @@ fn check_update_gradients(mode: Kernels) {
 
 #[test]
 fn fused_update_gradients_match_autograd() {
-    check_update_gradients(Kernels::Fused);
+    check_update_gradients(Kernels::Fused, false);
 }
 
 #[test]
 fn composite_update_gradients_match_autograd() {
-    check_update_gradients(Kernels::Composite);
+    check_update_gradients(Kernels::Composite, false);
+}
+
+#[test]
+fn fused_update_gradients_match_autograd_with_critic_layer_norm() {
+    check_update_gradients(Kernels::Fused, true);
+}
+
+#[test]
+fn composite_update_gradients_match_autograd_with_critic_layer_norm() {
+    check_update_gradients(Kernels::Composite, true);
 }
 
 /// A 2-observation, 1-action learner that never updates (learning_starts past the test).
@@ -330,5 +391,186 @@ fn pending_steps_survive_a_checkpoint() {
             .unwrap();
     }
     assert_eq!(a.buffer, b.buffer);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A learner for the demonstration tests: 2-D observations, 1-D actions, no automatic updates.
+fn demo_learner(n_step: usize, demo_ratio: f64, batch_size: usize) -> Sac {
+    let config = SacConfig {
+        gamma: 0.5,
+        n_step,
+        batch_size,
+        buffer_size: 64,
+        learning_starts: 1000,
+        hidden: vec![4],
+        demo_ratio,
+        ..SacConfig::default()
+    };
+    Sac::new(2, 1, &config, 7, &Device::Cpu).unwrap()
+}
+
+/// Rows of the latest batch whose reward is negative (the demonstrations' mark).
+fn demo_rows_in_batch(sac: &Sac) -> Vec<usize> {
+    let r = kernels::to_host(&sac.ws.reward).unwrap();
+    (0..r.len()).filter(|&i| r[i] < 0.0).collect()
+}
+
+#[test]
+fn demo_ratio_sets_the_share_of_demonstration_rows_in_a_batch() {
+    let fill = |sac: &mut Sac| {
+        for t in 0..10 {
+            let (o, o2) = ([t as f32, 0.0], [t as f32 + 1.0, 0.0]);
+            sac.observe(&o, &[0.1], 1.0 + t as f32, &o2, false, false)
+                .unwrap();
+            sac.observe_demo(&o, &[-0.1], -1.0 - t as f32, &o2, false, false)
+                .unwrap();
+        }
+    };
+    let mut sac = demo_learner(1, 0.0, 40);
+    fill(&mut sac);
+    assert_eq!((sac.buffer.len(), sac.demo_len()), (10, 10));
+    // round(ratio · 40) rows, always the first ones
+    for (ratio, want) in [
+        (0.0, 0),
+        (0.25, 10),
+        (0.5, 20),
+        (0.33, 13),
+        (0.01, 0),
+        (1.0, 40),
+    ] {
+        sac.config.demo_ratio = ratio;
+        sac.update().unwrap();
+        assert_eq!(sac.ws.demo_rows, want, "ratio {ratio}");
+        assert_eq!(
+            demo_rows_in_batch(&sac),
+            (0..want).collect::<Vec<_>>(),
+            "ratio {ratio}"
+        );
+    }
+    // The same seed and data draw the same batch.
+    let mut again = demo_learner(1, 0.5, 40);
+    fill(&mut again);
+    let mut first = demo_learner(1, 0.5, 40);
+    fill(&mut first);
+    first.update().unwrap();
+    again.update().unwrap();
+    assert_eq!(first.ws.idx, again.ws.idx);
+    assert_eq!(
+        kernels::to_host(&first.ws.reward).unwrap(),
+        kernels::to_host(&again.ws.reward).unwrap()
+    );
+
+    // Before any online step, the whole batch comes from the demonstrations.
+    let mut only_demos = demo_learner(1, 0.5, 8);
+    assert!(only_demos.update().is_err(), "both buffers empty");
+    only_demos
+        .observe_demo(&[0.0, 0.0], &[0.1], -1.0, &[1.0, 0.0], false, false)
+        .unwrap();
+    only_demos.update().unwrap();
+    assert_eq!(demo_rows_in_batch(&only_demos).len(), 8);
+    // ... but with demo_ratio 0 demonstrations are never sampled.
+    only_demos.config.demo_ratio = 0.0;
+    assert!(matches!(
+        only_demos.update(),
+        Err(crate::rl::RlError::InvalidConfig { .. })
+    ));
+}
+
+#[test]
+fn demonstrations_have_their_own_n_step_accumulator_and_count_no_steps() {
+    let mut sac = demo_learner(3, 0.5, 4);
+    let obs = |t: usize| [t as f32, 0.0];
+    for t in 0..5 {
+        // Online steps (rewards 10, 20, ...) interleaved with a demonstration episode
+        // (rewards 1..5, truncated after 5 steps).
+        sac.observe(
+            &obs(100 + t),
+            &[0.3],
+            10.0 * (t + 1) as f32,
+            &obs(101 + t),
+            false,
+            false,
+        )
+        .unwrap();
+        sac.observe_demo(&obs(t), &[0.1], (t + 1) as f32, &obs(t + 1), false, t == 4)
+            .unwrap();
+        assert_eq!(sac.demo_len(), [0, 0, 1, 2, 5][t], "after step {t}");
+    }
+    let d = &sac.demo;
+    let want = [
+        (0.0, 1.0 + 0.5 * 2.0 + 0.25 * 3.0, 3.0, 0.75),
+        (1.0, 2.0 + 0.5 * 3.0 + 0.25 * 4.0, 4.0, 0.75),
+        (2.0, 3.0 + 0.5 * 4.0 + 0.25 * 5.0, 5.0, 0.75),
+        (3.0, 4.0 + 0.5 * 5.0, 5.0, 0.5),
+        (4.0, 5.0, 5.0, 0.0),
+    ];
+    for (i, (o, r, next, done)) in want.iter().enumerate() {
+        assert_eq!(d.obs[2 * i], *o as f32, "row {i}");
+        assert!((d.reward[i] - *r as f32).abs() < 1e-6, "row {i}");
+        assert_eq!(d.next_obs[2 * i], *next as f32, "row {i}");
+        assert!((d.done[i] - *done as f32).abs() < 1e-6, "row {i}");
+    }
+    assert!(sac.demo_pending.is_empty());
+    // The online episode goes on: 3 stored n-step rows of online rewards, 2 pending.
+    assert_eq!((sac.buffer.len(), sac.pending.len()), (3, 2));
+    assert!((sac.buffer.reward[0] - (10.0 + 0.5 * 20.0 + 0.25 * 30.0)).abs() < 1e-5);
+    assert_eq!(sac.buffer.obs[0], 100.0);
+    // A terminated demonstration stores done = 1.
+    sac.observe_demo(&obs(9), &[0.1], 1.0, &obs(10), true, false)
+        .unwrap();
+    assert_eq!((sac.demo_len(), sac.demo.done[5]), (6, 1.0));
+    let s = sac.stats().unwrap();
+    assert_eq!((s.env_steps, s.stage_steps, s.updates), (5, 5, 0));
+    assert_eq!(s.buffer_len, 3);
+    // Demonstrations are checked like online steps.
+    assert!(sac
+        .observe_demo(&obs(0), &[f32::NAN], 0.0, &obs(1), false, false)
+        .is_err());
+    assert!(sac
+        .observe_demo(&[0.0], &[0.1], 0.0, &obs(1), false, false)
+        .is_err());
+    assert_eq!(sac.demo_len(), 6);
+}
+
+#[test]
+fn a_stage_switch_empties_the_demonstration_buffer() {
+    let mut sac = demo_learner(2, 0.5, 4);
+    for t in 0..3 {
+        let (o, o2) = ([t as f32, 0.0], [t as f32 + 1.0, 0.0]);
+        sac.observe(&o, &[0.1], 1.0, &o2, false, t == 2).unwrap();
+        sac.observe_demo(&o, &[0.1], -1.0, &o2, false, false)
+            .unwrap();
+    }
+    assert_eq!((sac.demo_len(), sac.demo_pending.len()), (2, 1));
+    let config = sac.config.clone();
+    sac.switch_stage(&config, &crate::rl::Transfer::EVERYTHING)
+        .unwrap();
+    assert_eq!((sac.demo_len(), sac.demo_pending.len()), (0, 0));
+    assert_eq!(sac.demo.capacity(), config.buffer_size);
+    assert_eq!(sac.buffer.len(), 3, "the online buffer carries over");
+}
+
+#[test]
+fn demonstration_steps_survive_a_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("kcac-demo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut a = demo_learner(3, 0.5, 4);
+    for t in 0..4 {
+        let (o, o2) = ([t as f32, 1.0], [t as f32 + 1.0, 1.0]);
+        a.observe_demo(&o, &[0.2], t as f32, &o2, false, false)
+            .unwrap();
+    }
+    assert_eq!((a.demo_len(), a.demo_pending.len()), (2, 2));
+    a.save_checkpoint(&dir).unwrap();
+    let mut b = demo_learner(3, 0.5, 4);
+    b.load_checkpoint(&dir).unwrap();
+    assert_eq!(b.demo, a.demo);
+    assert_eq!(b.demo_pending, a.demo_pending);
+    for s in [&mut a, &mut b] {
+        s.observe_demo(&[4.0, 1.0], &[0.2], 1.0, &[5.0, 1.0], false, true)
+            .unwrap();
+    }
+    assert_eq!(a.demo, b.demo);
+    assert_eq!(a.demo_len(), 5);
     let _ = std::fs::remove_dir_all(&dir);
 }
