@@ -25,6 +25,7 @@ pub fn sac_config(params: &Params) -> SacConfig {
         gradient_steps: params.gradient_steps as usize,
         hidden: params.hidden.iter().map(|&h| h as usize).collect(),
         n_step: params.n_step as usize,
+        ..SacConfig::default()
     }
 }
 
