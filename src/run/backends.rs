@@ -84,6 +84,20 @@ impl Agent for SacAgent {
             .map_err(err)
     }
 
+    fn observe_demo(
+        &mut self,
+        obs: &[f32],
+        action: &[f32],
+        reward: f64,
+        next_obs: &[f32],
+        terminated: bool,
+        truncated: bool,
+    ) -> Result<(), AgentError> {
+        self.sac
+            .observe_demo(obs, action, reward as f32, next_obs, terminated, truncated)
+            .map_err(err)
+    }
+
     fn training_stats(&self) -> Result<TrainingStats, AgentError> {
         let s = self.sac.stats().map_err(err)?;
         Ok(TrainingStats {

@@ -226,6 +226,19 @@ pub struct LearnerConfig {
     pub gradient_steps: usize,
     pub hidden: Vec<usize>,
     pub n_step: usize,
+    /// Absent in logs of runs without it (and before it existed).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub critic_layer_norm: bool,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub demo_ratio: f64,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -253,6 +266,8 @@ impl From<&SacConfig> for LearnerConfig {
             gradient_steps: c.gradient_steps,
             hidden: c.hidden.clone(),
             n_step: c.n_step,
+            critic_layer_norm: c.critic_layer_norm,
+            demo_ratio: c.demo_ratio,
         }
     }
 }

@@ -25,7 +25,12 @@ pub fn sac_config(params: &Params) -> SacConfig {
         gradient_steps: params.gradient_steps as usize,
         hidden: params.hidden.iter().map(|&h| h as usize).collect(),
         n_step: params.n_step as usize,
-        ..SacConfig::default()
+        critic_layer_norm: params.critic_layer_norm,
+        // Demonstrations are sampled only where the stage has some.
+        demo_ratio: match (&params.demo_ratio, params.demos) {
+            (Some(r), n) if n > 0 => r.value,
+            _ => 0.0,
+        },
     }
 }
 
@@ -72,6 +77,8 @@ mod tests {
         );
         assert_eq!((c.train_freq, c.gradient_steps), (2, 3));
         assert_eq!(c.n_step, 3);
+        assert!(c.critic_layer_norm);
+        assert_eq!(c.demo_ratio, 0.25);
         assert_eq!(c.hidden, vec![64, 32]);
 
         let auto = Params {
