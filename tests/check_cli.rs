@@ -2,6 +2,7 @@
 //! hostile inputs that must give a located diagnostic and a non-zero exit, never a crash.
 
 mod cli_support;
+mod fuzz_support;
 use cli_support::{kcacc, stderr};
 
 use std::path::{Path, PathBuf};
@@ -114,60 +115,7 @@ fn usage_errors_exit_two() {
 fn hostile_inputs_are_located_errors() {
     let dir = tempfile::tempdir().expect("tempdir");
     let d = dir.path();
-    let mut garbage = Vec::new();
-    let mut x: u32 = 12345;
-    for _ in 0..4096 {
-        x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
-        garbage.push((x >> 16) as u8);
-    }
-    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
-        ("binary.kcac", garbage, "kcac::"),
-        (
-            "latin1.kcac",
-            b"component caf\xe9 = 1\n".to_vec(),
-            "kcac::io::utf8",
-        ),
-        (
-            "deep.kcac",
-            format!(
-                "component c = {}1{}",
-                "(".repeat(100_000),
-                ")".repeat(100_000)
-            )
-            .into_bytes(),
-            "kcac::limit::too_deep",
-        ),
-        (
-            "unary.kcac",
-            format!("component c = {}1", "-".repeat(100_000)).into_bytes(),
-            "kcac::limit::too_deep",
-        ),
-        (
-            "long_sum.kcac",
-            format!("component c = 1{}", " + 1".repeat(100_000)).into_bytes(),
-            "kcac::limit::too_deep",
-        ),
-        (
-            "huge.kcac",
-            b"component c = 1e400".to_vec(),
-            "kcac::parse::number",
-        ),
-        (
-            "hex.kcac",
-            b"component c = 0x1F".to_vec(),
-            "kcac::parse::syntax",
-        ),
-        (
-            "comment.kcac",
-            b"component c = 1 /* and then".to_vec(),
-            "kcac::parse::unterminated_comment",
-        ),
-        (
-            "crlf_error.kcac",
-            b"component a = 1\r\ncomponent b = block_2.q\r\n".to_vec(),
-            "kcac::type::field",
-        ),
-    ];
+    let cases = fuzz_support::hostile();
     for (name, bytes, want) in cases {
         let p = write(d, name, &bytes);
         let o = kcacc(&["check", p.to_str().expect("utf-8 path")]);

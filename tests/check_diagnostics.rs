@@ -1,8 +1,9 @@
 //! One failing example per diagnostic code (tests/diagnostics/<group>-<name>.kcac is an
-//! example of `kcac::<group>::<name>`), each rendered by miette and pinned as a snapshot.
+//! example of `kcac::<group>::<name>`), each checked and scheduled as `kcacc check` does
+//! (`plan::check_and_schedule`), rendered by miette and pinned as a snapshot.
 
 mod golden_support;
-use kcac::check::{self, codes::CODES};
+use kcac::check::codes::CODES;
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::path::{Path, PathBuf};
 
@@ -25,7 +26,7 @@ fn expected_code(path: &Path) -> String {
 }
 
 fn render(path: &Path) -> (String, Vec<&'static str>) {
-    let out = check::check_files(&[path.to_path_buf()]);
+    let out = kcac::plan::check_and_schedule(&[path.to_path_buf()]);
     let handler =
         GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor()).with_width(80);
     let mut text = String::new();

@@ -10,5 +10,7 @@ pub mod similarity;
 mod test_support;
 
 pub use generate::{generate, Chain, GenerateError, GenerateRequest, Generated, Rejection};
-pub use schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
+pub use schedule::{
+    curriculum_metric, schedule, ScheduleContext, ScheduleError, ScheduleErrorKind,
+};
 pub use similarity::{Metric, TaskVectors};

@@ -13,13 +13,49 @@ use super::similarity::{Metric, TaskVectors};
 use crate::check::model::{builtin_default, Curriculum, Length, Loc, ParamSet, Rules};
 use crate::vocab::{Origin, Params, Provenance, Stage, Transition};
 use std::fmt;
+use ScheduleErrorKind as K;
+
+/// What kind of problem a [`ScheduleError`] is. Each has its own diagnostic code, given by
+/// the front door that checks and then schedules (`plan::check_and_schedule`). Only
+/// [`NoLength`](Self::NoLength) and [`NoCap`](Self::NoCap) can reach a program the checker
+/// passed: the checker reports the others first (the same failure under its own code), and
+/// here they arise only from hand-built models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ScheduleErrorKind {
+    /// The curriculum names rules that are not declared.
+    UnknownRules,
+    /// The curriculum has no stages.
+    NoStages,
+    /// A stage names a task that is not declared (or that has no episode length).
+    UnknownTask,
+    /// A `with P`, a `default P` or a rule arm's `next P` names no declared params set.
+    UnknownParams,
+    /// No arm of the rules holds the similarity of a transition.
+    NoArm,
+    /// A stage before the last has no length (or an `until` no `at most`) and the curriculum
+    /// names no rules to derive it from.
+    NoRules,
+    /// The last stage has no length, or an `until` without `at most`: no later stage to
+    /// derive one from.
+    LastLength,
+    /// A stage has no length and the arm that fires for it gives no `after N episodes`.
+    NoLength,
+    /// A stage's `until` has no `at most` and the arm that fires for it gives no
+    /// `after N episodes`.
+    NoCap,
+}
 
 /// A curriculum M cannot schedule, at the source position to blame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduleError {
+    pub kind: ScheduleErrorKind,
     pub loc: Loc,
+    /// What the span at `loc` is, in a few words (`no length`).
+    pub label: String,
     pub message: String,
     pub help: Option<String>,
+    /// Another place that explains it, with its label: the rule arm that fired.
+    pub related: Option<(Loc, String)>,
 }
 
 impl fmt::Display for ScheduleError {
@@ -103,11 +139,20 @@ pub fn curriculum_metric(cur: &Curriculum, rules: &[Rules]) -> Metric {
         .unwrap_or_default()
 }
 
-fn err(at: Loc, message: String, help: Option<&str>) -> ScheduleError {
+fn err(
+    kind: ScheduleErrorKind,
+    at: Loc,
+    label: &str,
+    message: String,
+    help: Option<&str>,
+) -> ScheduleError {
     ScheduleError {
+        kind,
         loc: at,
+        label: label.to_string(),
         message,
         help: help.map(str::to_string),
+        related: None,
     }
 }
 
@@ -126,7 +171,9 @@ pub fn schedule(
             let found = cx.rule_set(&r.name);
             if found.is_none() {
                 errors.push(err(
+                    K::UnknownRules,
                     r.loc,
+                    "not declared",
                     format!(
                         "curriculum `{}` names rules `{}`, which are not declared",
                         cur.name, r.name
@@ -139,7 +186,9 @@ pub fn schedule(
     };
     if cur.stages.is_empty() {
         errors.push(err(
+            K::NoStages,
             cur.loc,
+            "no `stage` lines",
             format!("curriculum `{}` has no stages", cur.name),
             Some("add at least one `stage TASK for N episodes`"),
         ));
@@ -150,7 +199,9 @@ pub fn schedule(
         match cx.vectors.index(&st.task) {
             Some(i) => indices.push(i),
             None => errors.push(err(
+                K::UnknownTask,
                 st.loc,
+                "not declared",
                 format!("stage names task `{}`, which is not declared", st.task),
                 None,
             )),
@@ -182,7 +233,9 @@ pub fn schedule(
                     || pair[1].with.is_none();
                 if needed {
                     errors.push(err(
+                        K::NoArm,
                         pair[1].loc,
+                        &format!("no arm holds {s:.3}"),
                         format!(
                             "no arm of rules `{}` holds similarity {:.3} of `{}` → `{}`",
                             set.name, s, pair[0].task, pair[1].task
@@ -217,7 +270,9 @@ pub fn schedule(
                 ))
             }
             None => Err(err(
+                K::UnknownParams,
                 d.loc,
+                "not declared",
                 format!(
                     "`default {}`: no params set `{}` is declared",
                     d.name, d.name
@@ -243,16 +298,43 @@ pub fn schedule(
         let mut provenance = Vec::with_capacity(2);
 
         // Length.
-        let no_arm_length = |what: &str, set: &Rules, f: &Fired| {
+        // The stage (or its `until`) without a length, and the arm that fired without one.
+        let no_arm_length = |kind: ScheduleErrorKind, at: Loc, set: &Rules, f: &Fired| {
             let arm = &set.arms[f.arm];
-            err(
-                st.loc,
-                format!(
-                    "stage `{}` has {what} and the arm that fires for sim({}, {}) = {:.3} (line {}: `{}`) gives no `after N episodes`",
-                    st.task, f.from, f.to, f.similarity, arm.loc.line, arm.text
+            let (what, label, help) = match kind {
+                K::NoCap => (
+                    "`until` without `at most`",
+                    "`until` without `at most`",
+                    "write `at most N episodes` on the `until`, or `after N episodes` in the arm",
                 ),
-                Some("write the length on the stage, or `after N episodes` in the arm"),
-            )
+                _ => (
+                    "no length",
+                    "no length",
+                    "write `for N episodes` on the stage, or `after N episodes` in the arm",
+                ),
+            };
+            let line = match cx.file(arm.loc) {
+                Some(file) if arm.loc.file != at.file => format!("{file} line {}", arm.loc.line),
+                _ => format!("line {}", arm.loc.line),
+            };
+            let mut e = err(
+                kind,
+                at,
+                label,
+                format!(
+                    "stage `{}` has {what} and the arm that fires for sim({}, {}) = {:.3} ({line}: `{}`) gives no `after N episodes`",
+                    st.task, f.from, f.to, f.similarity, arm.text
+                ),
+                Some(help),
+            );
+            e.related = Some((
+                arm.loc,
+                format!(
+                    "fires for sim({}, {}) = {:.3}; no `after N episodes`",
+                    f.from, f.to, f.similarity
+                ),
+            ));
+            e
         };
         let transition = match (&st.length, arm_out) {
             (Some(Length::Episodes { episodes, loc }), _) => {
@@ -281,14 +363,16 @@ pub fn schedule(
                             Some(n)
                         }
                         None => {
-                            errors.push(no_arm_length("`until` without `at most`", set, f));
+                            errors.push(no_arm_length(K::NoCap, *loc, set, f));
                             None
                         }
                     },
                     (None, None) => {
                         if i == last || cur.rules.is_none() {
                             errors.push(err(
+                                if i == last { K::LastLength } else { K::NoRules },
                                 *loc,
+                                "`until` without `at most`",
                                 format!(
                                     "stage `{}`: `until` needs `at most N episodes` here",
                                     st.task
@@ -317,20 +401,24 @@ pub fn schedule(
                     Some(Transition::Episodes { episodes: n })
                 }
                 None => {
-                    errors.push(no_arm_length("no length", set, f));
+                    errors.push(no_arm_length(K::NoLength, st.loc, set, f));
                     None
                 }
             },
             (None, None) => {
                 if i == last {
                     errors.push(err(
+                        K::LastLength,
                         st.loc,
+                        "no length",
                         format!("the last stage (`{}`) has no length: no later stage to derive one from", st.task),
                         Some("write `for N episodes` or `until success >= X over K episodes, at most N episodes`"),
                     ));
                 } else if cur.rules.is_none() {
                     errors.push(err(
+                        K::NoRules,
                         st.loc,
+                        "no length",
                         format!(
                             "stage `{}` has no length and curriculum `{}` names no rules",
                             st.task, cur.name
@@ -351,7 +439,9 @@ pub fn schedule(
                 }
                 None => {
                     errors.push(err(
+                        K::UnknownParams,
                         w.loc,
+                        "not declared",
                         format!("`with {}`: no params set `{}` is declared", w.name, w.name),
                         None,
                     ));
@@ -367,7 +457,9 @@ pub fn schedule(
                 }
                 None => {
                     errors.push(err(
+                        K::UnknownParams,
                         set.arms[f.arm].loc,
+                        "not declared",
                         format!("rule arm names params `{next}`, which are not declared"),
                         None,
                     ));
@@ -391,7 +483,9 @@ pub fn schedule(
         };
         let Some(steps) = (cx.episode_steps)(&st.task) else {
             errors.push(err(
+                K::UnknownTask,
                 st.loc,
+                "no episode length",
                 format!("task `{}` has no episode length", st.task),
                 None,
             ));
@@ -667,5 +761,57 @@ mod tests {
         assert!(run(&unknown).unwrap_err()[0]
             .message
             .contains("task `ghost`"));
+    }
+
+    #[test]
+    fn an_arm_without_after_fails_the_stage_it_fires_for_by_kind() {
+        // The high arm (pick → stack, 0.816) gives no length; the others do.
+        let mut rules = paper_rules();
+        rules.arms[2].after_episodes = None;
+        let until = Some(Length::Until {
+            metric: StageMetric::Success,
+            cmp: Cmp::Ge,
+            threshold: Num::parse("0.9").unwrap(),
+            window: 20,
+            at_most: None,
+            loc: Loc::line(30),
+        });
+        let cur = curriculum(
+            vec![
+                stage("grasp", 13, None, None),
+                stage("pick", 14, None, None),
+                stage("pick", 15, until, None),
+                stage("stack", 16, episodes(10), None),
+            ],
+            true,
+            None,
+        );
+        let params = params();
+        let tv = vectors();
+        let steps = |_: &str| Some(1666);
+        let files = ["root.kcac".to_string()];
+        let rules = [rules];
+        let cx = ScheduleContext {
+            rules: &rules,
+            params: &params,
+            vectors: &tv,
+            episode_steps: &steps,
+            files: &files,
+        };
+        let e = schedule(&cur, &cx).unwrap_err();
+        let kinds: Vec<ScheduleErrorKind> = e.iter().map(|e| e.kind).collect();
+        // grasp → pick (0.5) has an `after`; pick → pick (1.0) and pick → stack do not.
+        assert_eq!(kinds, [K::NoLength, K::NoCap], "{e:?}");
+        assert_eq!(e[0].loc.line, 14);
+        assert_eq!(e[0].label, "no length");
+        assert_eq!(e[1].loc.line, 30, "the `until` is blamed");
+        assert_eq!(
+            e[1].related.as_ref().map(|r| r.0.line),
+            Some(4),
+            "and the arm"
+        );
+        assert!(e[0]
+            .message
+            .contains("(line 4: `arm 4`) gives no `after N episodes`"));
     }
 }

@@ -1,6 +1,7 @@
-//! Every diagnostic code the syntax and check stages emit, with what it means. The
-//! reference (docs/language.md) lists them with examples; a test keeps one failing example
-//! per code under tests/diagnostics/.
+//! Every diagnostic code the syntax and check stages emit, and the schedule's own codes
+//! (`kcac::schedule::*`, given by `plan::check_and_schedule`, which `kcacc check` runs after
+//! the checker), with what each means. The reference (docs/language.md) lists them with
+//! examples; a test keeps one failing example per code under tests/diagnostics/.
 
 /// (code, meaning), grouped by stage.
 pub const CODES: &[(&str, &str)] = &[
@@ -134,7 +135,7 @@ pub const CODES: &[(&str, &str)] = &[
     ("kcac::curriculum::no_stages", "a curriculum has no stages"),
     (
         "kcac::curriculum::length",
-        "a stage has no length and none can be derived from rules",
+        "a stage has no length and the curriculum names no rules to derive one",
     ),
     (
         "kcac::curriculum::last_length",
@@ -159,6 +160,14 @@ pub const CODES: &[(&str, &str)] = &[
     (
         "kcac::generate::duplicate",
         "a generate block repeats a setting or a task, or lists its target",
+    ),
+    (
+        "kcac::schedule::no_length",
+        "a stage has no length and the rule arm that fires for it gives no `after N episodes`",
+    ),
+    (
+        "kcac::schedule::no_cap",
+        "an `until` has no `at most` and the rule arm that fires for it gives no `after N episodes`",
     ),
     (
         "kcac::unused::component",

@@ -5,17 +5,6 @@ use super::model::{self, Cmp, Length, Metric};
 use crate::syntax::ast::{self, CmpOp, CurriculumItem, GenerateItem, NumLit, StageMod};
 use crate::syntax::Span;
 
-/// Whether a stage without its own length can get one from the curriculum's rules.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Derive {
-    NoRules,
-    /// The rules name is unknown (reported already): judge nothing.
-    Unknown,
-    /// The rules have no `after` arm.
-    NoAfter,
-    Yes,
-}
-
 const TRANSFER_ITEMS: [&str; 5] = ["weights", "alpha", "optimizer", "buffer", "none"];
 
 impl Checker<'_> {
@@ -227,26 +216,12 @@ impl Checker<'_> {
                 )
                 .help = Some("add stages, e.g. `stage grasp for 60 episodes` then `stage stack for 2500 episodes`".into());
             }
-            let derive = match (&s_rules, &c.rules) {
-                (None, _) => Derive::NoRules,
-                (Some(_), None) => Derive::Unknown,
-                (Some(_), Some(r)) => {
-                    let i = self.lookup(Kind::Rules, &r.name).expect("resolved");
-                    let arms = &self.rules[i].node.arms;
-                    if arms.iter().any(|a| {
-                        a.actions
-                            .iter()
-                            .any(|x| matches!(x, ast::RuleAction::After { .. }))
-                    }) {
-                        Derive::Yes
-                    } else {
-                        Derive::NoAfter
-                    }
-                }
-            };
+            // Whether the rules can derive a length depends on the arm each transition fires:
+            // the schedule decides that (`plan::check_and_schedule` runs it after the checker).
+            let has_rules = s_rules.is_some();
             let n = stages.len();
             for (k, s) in stages.into_iter().enumerate() {
-                if let Some(stage) = self.stage(file, s, k + 1 == n, derive) {
+                if let Some(stage) = self.stage(file, s, k + 1 == n, has_rules) {
                     c.stages.push(stage);
                 }
             }
@@ -318,7 +293,7 @@ impl Checker<'_> {
         file: usize,
         s: &ast::Stage,
         last: bool,
-        derive: Derive,
+        has_rules: bool,
     ) -> Option<model::Stage> {
         let task = self.uses(Kind::Task, file, &s.task);
         let mut ok = task.is_some();
@@ -404,18 +379,14 @@ impl Checker<'_> {
                     .into(),
             );
             ok = false;
-        } else if !last && !capped && judged && matches!(derive, Derive::NoRules | Derive::NoAfter)
-        {
+        } else if !last && !capped && judged && !has_rules {
             let label = if s_len.is_some() {
                 "`until` without `at most`"
             } else {
                 "no length"
             };
-            let help = if derive == Derive::NoRules {
-                "write `for N episodes` (or `until ..., at most N episodes`), or add `rules` to derive it"
-            } else {
-                "the curriculum's rules have no `after N episodes` arm to derive it from"
-            };
+            let help =
+                "write `for N episodes` (or `until ..., at most N episodes`), or add `rules` to derive it";
             self.error(
                 "kcac::curriculum::length",
                 file,

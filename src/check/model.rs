@@ -462,7 +462,8 @@ impl Length {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stage {
     pub task: String,
-    /// `None`: derived from the curriculum's rules (checked to be possible).
+    /// `None`: derived from the curriculum's rules (which the curriculum names; whether the
+    /// arm that fires gives a length is the schedule's to say, `analysis::schedule`).
     pub length: Option<Length>,
     /// `with P`.
     pub with: Option<Named>,
@@ -487,8 +488,8 @@ pub struct Curriculum {
     pub rules: Option<Named>,
     /// `default P`: the params of the first stage and of stages nothing else sets.
     pub default: Option<Named>,
-    /// At least one; every stage but the last has a length or can derive one from `rules`;
-    /// the last has `for N` or `until ... at most N`.
+    /// At least one; every stage but the last has a length or the curriculum names `rules`
+    /// (the schedule finds whether they give one); the last has `for N` or `until ... at most N`.
     pub stages: Vec<Stage>,
     /// `seeds 5` (0..5) or `seeds [0, 3, 7]`; [`DEFAULT_SEEDS`] when not written.
     pub seeds: Vec<u64>,

@@ -1,5 +1,5 @@
-//! `kcacc check FILE...`: parse and check every file (with its imports) and report every
-//! diagnostic. Exit 0 when clean (warnings allowed unless `--deny-warnings`), 1 when any
+//! `kcacc check FILE...`: parse and check every file (with its imports), schedule every
+//! curriculum and sweep grid point of each file that checks, and report every diagnostic. Exit 0 when clean (warnings allowed unless `--deny-warnings`), 1 when any
 //! error, 2 when an input cannot be read.
 
 use super::diagnostics::{self, Format};
@@ -21,7 +21,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Outcome {
-    let out = kcac::check::check_files(&args.files);
+    let out = kcac::plan::check_and_schedule(&args.files);
     diagnostics::emit(&out.diagnostics, args.format);
     let (errors, warnings) = (out.error_count(), out.warning_count());
     if args.format == Format::Human {

@@ -1,33 +1,32 @@
 //! The one adapter between the checker's public output and the language server: running
-//! the checker on a buffer, and turning the checked compilation (tasks, presence vectors,
+//! the checker and the schedule on a buffer (`plan::check_and_schedule_source`, what
+//! `kcacc check` runs), and turning the checked compilation (tasks, presence vectors,
 //! similarity, params sets, the plans of the file's curricula) into plain facts the hover
 //! shows. Nothing else in `lsp` reads the checker's or the planner's models, so a change
 //! there is answered here.
 
 use crate::analysis::Metric;
-use crate::check::{self, Diagnostic};
+use crate::check::Diagnostic;
 use crate::plan::explain::{origin_text, transition_text};
-use crate::plan::{Compilation, Plan};
+use crate::plan::{check_and_schedule_source, Compilation, Plan};
 use std::collections::HashMap;
 use std::path::Path;
 
-/// A buffer that checked clean: its compilation.
+/// A buffer the checker passed: its compilation (some of its curricula may still fail to
+/// schedule; those failures are among the diagnostics, and the hover says why).
 #[derive(Debug)]
 pub struct Checked {
     compilation: Compilation,
 }
 
-/// Check a buffer (its imports come from disk): every diagnostic of every file, and the
-/// compilation when there are no errors.
+/// Check and schedule a buffer (its imports come from disk): every diagnostic of every file,
+/// the schedule's included, and the compilation when the checker found no errors.
 pub fn check(path: &Path, text: &str) -> (Vec<Diagnostic>, Option<Checked>) {
-    let (program, diagnostics) = check::check_source(path, text);
-    let checked = program.map(|p| {
-        let shown = path.to_string_lossy().replace('\\', "/");
-        Checked {
-            compilation: Compilation::new(p, &shown),
-        }
-    });
-    (diagnostics, checked)
+    let (compilation, diagnostics) = check_and_schedule_source(path, text);
+    (
+        diagnostics,
+        compilation.map(|compilation| Checked { compilation }),
+    )
 }
 
 /// What a task is, as computed.

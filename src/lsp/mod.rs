@@ -1,8 +1,8 @@
 //! `kcacc lsp`: a Language Server Protocol server over stdio (docs/editors.md), on
 //! `lsp-server` + `lsp-types` (synchronous, one thread, as rust-analyzer's main loop).
 //!
-//! Diagnostics are the checker's (`kcac::check::check_source` on the buffer; imports from
-//! disk), published per file after a quiet period (the debounce); hover, definition,
+//! Diagnostics are the checker's and the schedule's (`kcac::plan::check_and_schedule_source`
+//! on the buffer, what `kcacc check` runs; imports from disk), published per file after a quiet period (the debounce); hover, definition,
 //! references, document symbols, completion, formatting (`kcac::fmt`) and code actions
 //! answer from the buffer's syntax trees ([`symbols`]) and, when it checks clean, from the
 //! compilation ([`index`], the one adapter to the checker's model). Every request is

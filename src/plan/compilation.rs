@@ -277,6 +277,45 @@ impl Compilation {
         self.plan_for(cur, metric)
     }
 
+    /// M over one curriculum — one of this compilation's, or one built from it (a sweep's
+    /// grid point) — without the rest of the plan: its stages, or why it cannot be
+    /// scheduled (a task's episode length included, which every plan needs).
+    pub fn schedule(&self, cur: &Curriculum) -> Result<Vec<crate::vocab::Stage>, BuildError> {
+        let mut steps = Vec::with_capacity(self.program.tasks.len());
+        for t in &self.program.tasks {
+            steps.push(self.episode_steps(t)?);
+        }
+        self.schedule_with(cur, &self.vectors(), &steps)
+    }
+
+    /// [`Compilation::schedule`] given the vectors and every task's episode steps.
+    pub(super) fn schedule_with(
+        &self,
+        cur: &Curriculum,
+        vectors: &TaskVectors,
+        steps: &[u32],
+    ) -> Result<Vec<crate::vocab::Stage>, BuildError> {
+        let program = &self.program;
+        let lookup = |task: &str| {
+            program
+                .tasks
+                .iter()
+                .position(|t| t.name == task)
+                .map(|i| steps[i])
+        };
+        let cx = ScheduleContext {
+            rules: &program.rules,
+            params: &program.params,
+            vectors,
+            episode_steps: &lookup,
+            files: &self.files,
+        };
+        schedule(cur, &cx).map_err(|errors| BuildError::Schedule {
+            curriculum: cur.name.clone(),
+            errors,
+        })
+    }
+
     fn plan_for(&self, cur: Option<&Curriculum>, metric: Metric) -> Result<Plan, BuildError> {
         let basis = self.basis();
         let program = &self.program;
@@ -341,24 +380,7 @@ impl Compilation {
                 },
             ),
             Some(c) => {
-                let lookup = |task: &str| {
-                    program
-                        .tasks
-                        .iter()
-                        .position(|t| t.name == task)
-                        .map(|i| steps[i])
-                };
-                let cx = ScheduleContext {
-                    rules: &program.rules,
-                    params: &program.params,
-                    vectors: &vectors,
-                    episode_steps: &lookup,
-                    files: &self.files,
-                };
-                let stages = schedule(c, &cx).map_err(|errors| BuildError::Schedule {
-                    curriculum: c.name.clone(),
-                    errors,
-                })?;
+                let stages = self.schedule_with(c, &vectors, &steps)?;
                 (
                     stages,
                     c.name.clone(),

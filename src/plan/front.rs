@@ -1,20 +1,22 @@
 //! The front doors: a `.kcac` file to a checked [`Compilation`] or a [`Plan`]; a path of
 //! either kind to a plan.
 
+use super::checked::{build_diagnostics, check_and_schedule, CheckedFile};
 use super::compilation::{BuildError, Compilation};
 use super::ir::Plan;
 use super::load::{load_plan, PlanLoadError, PlanLoadErrorKind};
-use crate::check::model::Loc;
-use crate::check::{self, Diagnostic, SourceFile};
+use crate::check::{Diagnostic, SourceFile};
 use std::fmt;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Why a `.kcac` file gave no plan: the checker's diagnostics, or problems found while
-/// building the plan, as diagnostics at their source spans where they have one.
+/// Why a `.kcac` file gave no plan: the diagnostics of checking and scheduling it, or
+/// problems found while building the plan, as diagnostics at their source spans where they
+/// have one.
 #[derive(Debug, Clone)]
 pub enum CompileFailure {
-    /// The file (or an import) has errors; every diagnostic found, warnings included.
+    /// The file (or an import) has errors, the schedule's included; every diagnostic found,
+    /// warnings included.
     Check {
         diagnostics: Vec<Diagnostic>,
         io: bool,
@@ -77,74 +79,30 @@ impl Loaded {
         })
     }
 
-    fn at_diag(&self, d: Diagnostic, at: Loc, label: &str) -> Diagnostic {
-        match self.sources.get(at.file) {
-            Some(f) if at.span.end > at.span.start => d.at(f, at.span, label),
-            _ => d,
-        }
-    }
-
     /// Diagnostics for a build error, placed at their source spans.
     pub fn diagnose(&self, e: &BuildError) -> Vec<Diagnostic> {
-        let root = self.sources.first();
-        match e {
-            BuildError::UnknownCurriculum { name, available } => {
-                let mut d = Diagnostic::error(
-                    "kcac::plan::unknown_curriculum",
-                    format!("no curriculum `{name}`"),
-                );
-                d.file = root.cloned();
-                vec![d.with_help(if available.is_empty() {
-                    "the file declares no curricula".to_string()
-                } else {
-                    format!("the file declares: {}", available.join(", "))
-                })]
-            }
-            BuildError::AmbiguousCurriculum { available } => {
-                let mut d = Diagnostic::error(
-                    "kcac::plan::which_curriculum",
-                    format!(
-                        "the file declares {} curricula; pick one with --curriculum NAME",
-                        available.len()
-                    ),
-                );
-                d.file = root.cloned();
-                vec![d.with_help(format!("the file declares: {}", available.join(", ")))]
-            }
-            BuildError::Schedule { errors, .. } => errors
-                .iter()
-                .map(|s| {
-                    let mut d = Diagnostic::error("kcac::plan::schedule", s.message.clone());
-                    if let Some(h) = &s.help {
-                        d = d.with_help(h.clone());
-                    }
-                    self.at_diag(d, s.loc, "here")
-                })
-                .collect(),
-            BuildError::Episode { task, loc, message } => {
-                let d =
-                    Diagnostic::error("kcac::plan::episode", format!("task `{task}`: {message}"));
-                vec![self.at_diag(d, *loc, "this task")]
-            }
-        }
+        build_diagnostics(e, &self.sources)
     }
 }
 
-/// Check `path` (with its imports) and lower it. The path is recorded as given.
+/// Check `path` (with its imports), schedule every curriculum and sweep grid point it holds
+/// ([`check_and_schedule`]), and lower it. The path is recorded as given. A file with any
+/// error, the schedule's included, gives no compilation: what `kcacc check` reports is what
+/// stops `kcacc plan`, and the other way round.
 pub fn load_compilation(path: &Path) -> Result<Loaded, CompileFailure> {
-    let out = check::check_files(&[path.to_path_buf()]);
+    let out = check_and_schedule(&[path.to_path_buf()]);
     let io = !out.io_errors.is_empty();
-    let program = out.files.into_iter().next().and_then(|f| f.program);
-    match program {
-        Some(program) => {
-            let shown = path.to_string_lossy().replace('\\', "/");
-            Ok(Loaded {
-                sources: program.files.clone(),
-                compilation: Compilation::new(program, &shown),
-                warnings: out.diagnostics,
-            })
-        }
-        None => Err(CompileFailure::Check {
+    match out.files.into_iter().next() {
+        Some(CheckedFile {
+            compilation: Some(compilation),
+            clean: true,
+            ..
+        }) => Ok(Loaded {
+            sources: compilation.program.files.clone(),
+            compilation,
+            warnings: out.diagnostics,
+        }),
+        _ => Err(CompileFailure::Check {
             diagnostics: out.diagnostics,
             io,
         }),

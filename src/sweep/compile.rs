@@ -6,8 +6,9 @@
 //! `with P`, a rules axis the curriculum's `rules R`. Provenance points at the sweep's line.
 
 use super::expand::PlanCompiler;
-use super::spec::{AxisValue, GridPoint};
-use crate::check::model::{Curriculum, Length, Loc, Named, Sweep, SweepAxisKind};
+use super::spec::GridPoint;
+use crate::check::model::{Loc, Sweep};
+pub use crate::plan::grid::apply;
 use crate::plan::{validate, BuildError, Compilation, Plan};
 
 /// Builds job plans from a checked compilation.
@@ -39,59 +40,6 @@ impl FromCompilation<'_> {
             }
             other => vec![other.to_string()],
         }
-    }
-}
-
-/// Write a point's values into a copy of the base curriculum.
-pub fn apply(spec: &Sweep, point: &GridPoint, cur: &mut Curriculum) -> Result<(), Vec<String>> {
-    let mut errors = Vec::new();
-    for (axis, value) in spec.axes.iter().zip(&point.values) {
-        let stage_of = |idx: usize, task: &str, errors: &mut Vec<String>| -> Option<usize> {
-            match cur.stages.get(idx) {
-                Some(st) if st.task == task => Some(idx),
-                _ => {
-                    errors.push(format!(
-                        "the sweep names stage {} (`{task}`), but curriculum `{}` has no such stage",
-                        idx + 1,
-                        cur.name
-                    ));
-                    None
-                }
-            }
-        };
-        match (&axis.kind, value) {
-            (SweepAxisKind::StageEpisodes { stage, task, .. }, AxisValue::Episodes(n)) => {
-                if let Some(i) = stage_of(*stage, task, &mut errors) {
-                    cur.stages[i].length = Some(Length::Episodes {
-                        episodes: *n,
-                        loc: axis.loc,
-                    });
-                }
-            }
-            (SweepAxisKind::StageParams { stage, task, .. }, AxisValue::Params(p)) => {
-                if let Some(i) = stage_of(*stage, task, &mut errors) {
-                    cur.stages[i].with = Some(Named {
-                        name: p.clone(),
-                        loc: axis.loc,
-                    });
-                }
-            }
-            (SweepAxisKind::Rules { .. }, AxisValue::Rules(r)) => {
-                cur.rules = Some(Named {
-                    name: r.clone(),
-                    loc: axis.loc,
-                });
-            }
-            (kind, value) => errors.push(format!("axis {kind:?} cannot take the value {value}")),
-        }
-    }
-    if let Some(seeds) = &spec.seeds {
-        cur.seeds = seeds.clone();
-    }
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors)
     }
 }
 

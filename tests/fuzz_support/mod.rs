@@ -136,3 +136,63 @@ pub fn case(sources: &[(String, Vec<u8>)], case: u64) -> (String, Vec<u8>) {
     let (name, src) = &sources[rng.random_range(0..sources.len())];
     (name.clone(), mutate(&mut rng, src))
 }
+
+/// Hostile inputs, (file name, bytes, the code each must give): random bytes, Latin-1, deep
+/// nesting, long sums, out-of-range numbers, unclosed comments, CRLF. `tests/check_cli.rs`
+/// runs `kcacc check` on each; `tests/check_plans.rs` holds the front door's promise on them.
+pub fn hostile() -> Vec<(&'static str, Vec<u8>, &'static str)> {
+    let mut garbage = Vec::new();
+    let mut x: u32 = 12345;
+    for _ in 0..4096 {
+        x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
+        garbage.push((x >> 16) as u8);
+    }
+    vec![
+        ("binary.kcac", garbage, "kcac::"),
+        (
+            "latin1.kcac",
+            b"component caf\xe9 = 1\n".to_vec(),
+            "kcac::io::utf8",
+        ),
+        (
+            "deep.kcac",
+            format!(
+                "component c = {}1{}",
+                "(".repeat(100_000),
+                ")".repeat(100_000)
+            )
+            .into_bytes(),
+            "kcac::limit::too_deep",
+        ),
+        (
+            "unary.kcac",
+            format!("component c = {}1", "-".repeat(100_000)).into_bytes(),
+            "kcac::limit::too_deep",
+        ),
+        (
+            "long_sum.kcac",
+            format!("component c = 1{}", " + 1".repeat(100_000)).into_bytes(),
+            "kcac::limit::too_deep",
+        ),
+        (
+            "huge.kcac",
+            b"component c = 1e400".to_vec(),
+            "kcac::parse::number",
+        ),
+        (
+            "hex.kcac",
+            b"component c = 0x1F".to_vec(),
+            "kcac::parse::syntax",
+        ),
+        (
+            "comment.kcac",
+            b"component c = 1 /* and then".to_vec(),
+            "kcac::parse::unterminated_comment",
+        ),
+        (
+            "crlf_error.kcac",
+            b"component a = 1\r\ncomponent b = block_2.q\r\n".to_vec(),
+            "kcac::type::field",
+        ),
+    ]
+}
