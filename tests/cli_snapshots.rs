@@ -96,3 +96,14 @@ snapshot!(
     "grasp_stack_grid",
     "--list"
 );
+// What `kcacc check` reports, `kcacc plan` refuses with: the same diagnostic, the same code.
+snapshot!(
+    check_schedule_no_length,
+    "check",
+    "tests/diagnostics/schedule-no_length.kcac"
+);
+snapshot!(
+    plan_schedule_no_length,
+    "plan",
+    "tests/diagnostics/schedule-no_length.kcac"
+);
