@@ -78,11 +78,13 @@ fn main() {
     std::fs::write(&path, &text).unwrap();
     let uri = format!("file://{}", path.display());
 
-    // The baseline: the checker alone, in this process, on the same text.
+    // The baseline: what the server runs per edit, the checker and then the schedule of
+    // every curriculum (`plan::check_and_schedule_source`), in this process, on the same
+    // text; and the checker alone, for the share the schedule adds.
     let reps = 20;
     let t = thread_cpu();
     for _ in 0..reps {
-        let (p, d) = kcac::check::check_source(&path, &text);
+        let (p, d) = kcac::plan::check_and_schedule_source(&path, &text);
         assert!(
             p.is_some() && d.is_empty(),
             "{:?}",
@@ -90,6 +92,12 @@ fn main() {
         );
     }
     let check_ms = (thread_cpu() - t) / reps as f64 * 1e3;
+    let t = thread_cpu();
+    for _ in 0..reps {
+        let (p, _) = kcac::check::check_source(&path, &text);
+        assert!(p.is_some());
+    }
+    let checker_ms = (thread_cpu() - t) / reps as f64 * 1e3;
 
     let bin = exe();
     let mut child = Command::new(&bin)
@@ -187,7 +195,7 @@ fn main() {
         q(1.0)
     );
     println!(
-        "server CPU per edit: {server_cpu_ms:.1} ms; baseline check_source in-process: {check_ms:.1} ms (ratio {:.2})",
+        "server CPU per edit: {server_cpu_ms:.1} ms; baseline check_and_schedule_source in-process: {check_ms:.1} ms (ratio {:.2}; the checker alone {checker_ms:.1} ms)",
         server_cpu_ms / check_ms
     );
     let rs: Vec<String> = rss

@@ -216,6 +216,51 @@ fn an_error_in_an_import_is_reported_in_that_file() {
     assert_eq!(c.stop(), Some(0));
 }
 
+/// What `kcacc plan` refuses the server publishes as `kcacc check` reports it: a rule arm
+/// without `after` that fires for a stage without a length (issue #20).
+#[test]
+fn a_stage_the_schedule_cannot_time_is_a_diagnostic() {
+    let dir = workspace();
+    let text = "import \"paper.kcac\"
+rules late {
+  similarity < 0.45 => after 60 episodes
+  similarity >= 0.45 => next lr_1e5
+}
+curriculum c {
+  rules late
+  stage grasp
+  stage pick for 100 episodes
+}
+";
+    let u = uri(&dir.path().join("late.kcac"));
+    let mut c = Client::start(0);
+    open(&mut c, &u, text);
+    let d = c.wait_for("textDocument/publishDiagnostics", |p| {
+        p["uri"] == u.as_str()
+    });
+    let diags = d["diagnostics"].as_array().unwrap();
+    assert_eq!(diags.len(), 1, "{d}");
+    let diag = &diags[0];
+    assert_eq!(diag["code"], "kcac::schedule::no_length", "{d}");
+    assert_eq!(diag["severity"], 1);
+    assert_eq!(diag["range"]["start"], pos(text, "stage grasp", 0));
+    let related: Vec<&str> = diag["relatedInformation"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["message"].as_str().unwrap())
+        .collect();
+    assert!(
+        related.contains(&"fires for sim(grasp, pick) = 0.500; no `after N episodes`"),
+        "{related:?}"
+    );
+    // The hover still says why there is no plan.
+    let h = result(c.request("textDocument/hover", at(&u, pos(text, "stage grasp", 7))));
+    let hover = h["contents"]["value"].as_str().unwrap();
+    assert!(hover.contains("no plan: "), "{hover}");
+    assert_eq!(c.stop(), Some(0));
+}
+
 #[test]
 fn a_missing_rules_arm_has_a_fix() {
     let dir = workspace();
