@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 struct Tally {
     files: usize,
     clean: usize,
+    /// Passed by the checker, stopped by the schedule (what `check` used to call clean).
+    by_schedule: usize,
     curricula: usize,
     points: usize,
 }
@@ -37,6 +39,9 @@ fn holds(path: &Path, tally: &mut Tally) -> Result<(), String> {
         ));
     }
     let loaded = plan::load_compilation(path);
+    if file.compilation.is_some() && !file.clean {
+        tally.by_schedule += 1;
+    }
     if !file.clean {
         return match loaded {
             Err(_) => Ok(()),
@@ -75,8 +80,9 @@ fn holds(path: &Path, tally: &mut Tally) -> Result<(), String> {
     Ok(())
 }
 
-/// Every `.kcac` file under `dir`, recursively, sorted.
-fn kcac_files(dir: &Path) -> Vec<PathBuf> {
+/// Every `.kcac` file under `dir` (with `any`, every file: a fuzz corpus names its inputs
+/// by content hash), recursively, sorted; none when `dir` is not there.
+fn files_under(dir: &Path, any: bool) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -87,8 +93,7 @@ fn kcac_files(dir: &Path) -> Vec<PathBuf> {
             let p = e.expect("entry").path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "kcac") || d.ends_with("check") {
-                // A fuzz corpus holds files by content hash, without extension.
+            } else if any || p.extension().is_some_and(|x| x == "kcac") {
                 out.push(p);
             }
         }
@@ -100,11 +105,12 @@ fn kcac_files(dir: &Path) -> Vec<PathBuf> {
 #[test]
 fn every_file_that_checks_clean_plans_every_curriculum() {
     // Relative to the crate root, as a user types them (plans record the path as given).
-    let mut files = kcac_files(Path::new("curricula"));
+    let mut files = files_under(Path::new("curricula"), false);
     let shipped = files.len();
-    files.extend(kcac_files(Path::new("tests")));
-    files.extend(kcac_files(Path::new("fuzz/corpus")));
-    files.extend(kcac_files(Path::new("fuzz/artifacts")));
+    files.extend(files_under(Path::new("tests"), false));
+    // What `scripts/fuzz.sh` left here, if it ran (not committed).
+    files.extend(files_under(Path::new("fuzz/corpus"), true));
+    files.extend(files_under(Path::new("fuzz/artifacts"), true));
     let mut tally = Tally::default();
     let failures: Vec<String> = files
         .iter()
@@ -148,6 +154,70 @@ fn hostile_and_mutated_inputs_keep_the_promise() {
     eprintln!("hostile and mutated: {tally:?} ({hostile} hostile, {cases} mutations)");
     // The mutations must reach both sides of the promise.
     assert!(tally.clean > 50 && tally.curricula > 50, "{tally:?}");
+}
+
+/// The byte ranges of `WORD <digits> episodes` in `text` (with the `, ` that follows, for
+/// `after`), so that a variant can drop one.
+fn lengths(text: &str, word: &str) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut from = 0;
+    while let Some(k) = text[from..].find(word) {
+        let start = from + k;
+        let rest = &text[start + word.len()..];
+        let digits = rest.bytes().take_while(u8::is_ascii_digit).count();
+        if digits > 0 && rest[digits..].starts_with(" episodes") {
+            let mut end = start + word.len() + digits + " episodes".len();
+            if word == "after " && text[end..].starts_with(", ") {
+                end += 2;
+            }
+            out.push(start..end);
+        }
+        from = start + word.len();
+    }
+    out
+}
+
+/// Inputs aimed at the schedule: the shipped curricula with one rule arm's `after N
+/// episodes` dropped (every file beside it checked, so its importers see the change), or one
+/// stage's `for N episodes` dropped. Some of them the checker passes and only the schedule
+/// stops — what `kcacc check` used to call clean and `kcacc plan` refused.
+#[test]
+fn curricula_without_a_written_or_derived_length_keep_the_promise() {
+    let sources = fuzz_support::sources();
+    let mut tally = Tally::default();
+    let mut failures = Vec::new();
+    let mut variants = 0;
+    for (i, (name, bytes)) in sources.iter().enumerate() {
+        let text = String::from_utf8(bytes.clone()).expect("utf-8");
+        let drops = lengths(&text, "after ")
+            .into_iter()
+            .map(|r| (r, true))
+            .chain(lengths(&text, " for ").into_iter().map(|r| (r, false)));
+        for (range, importers) in drops {
+            variants += 1;
+            let dir = tempfile::tempdir().expect("tempdir");
+            for (j, (other, b)) in sources.iter().enumerate() {
+                if j != i {
+                    std::fs::write(dir.path().join(other), b).expect("write");
+                }
+            }
+            let variant = format!("{}{}", &text[..range.start], &text[range.end..]);
+            std::fs::write(dir.path().join(name), variant).expect("write");
+            let checked: Vec<PathBuf> = if importers {
+                sources.iter().map(|(n, _)| dir.path().join(n)).collect()
+            } else {
+                vec![dir.path().join(name)]
+            };
+            for p in checked {
+                if let Err(e) = holds(&p, &mut tally) {
+                    failures.push(format!("{name} without `{}`: {e}", &text[range.clone()]));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    eprintln!("{variants} variants: {tally:?}");
+    assert!(tally.by_schedule > 0 && tally.clean > 0, "{tally:?}");
 }
 
 /// The reproduction of the defect: a rules arm without `after` fires for a stage without a

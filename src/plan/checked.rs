@@ -11,10 +11,9 @@
 
 use super::compilation::{BuildError, Compilation};
 use super::grid::{apply, settings_text};
-use crate::analysis::{ScheduleError, ScheduleErrorKind, TaskVectors};
+use crate::analysis::{ScheduleError, ScheduleErrorKind};
 use crate::check::model::Loc;
 use crate::check::{self, Diagnostic, SourceFile};
-use crate::syntax::Span;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -125,7 +124,7 @@ pub fn schedule_code(kind: ScheduleErrorKind) -> &'static str {
 /// none: the diagnostic then names no file).
 fn placed(d: Diagnostic, sources: &[Arc<SourceFile>], at: Loc, label: &str) -> Diagnostic {
     match sources.get(at.file) {
-        Some(f) if at.span.end > at.span.start => d.at(f, trimmed(f, at.span), label),
+        Some(f) if at.span.end > at.span.start => d.at(f, trimmed(f, at).span, label),
         _ => d,
     }
 }
@@ -133,14 +132,12 @@ fn placed(d: Diagnostic, sources: &[Arc<SourceFile>], at: Loc, label: &str) -> D
 /// A span without the blanks it ends in: a model's span can reach over the whitespace
 /// before an optional part that is not there (`until ... over 20 episodes` without
 /// `, at most N`), and a label should end where the text does.
-fn trimmed(f: &SourceFile, span: Span) -> Span {
-    let text = f.slice(span);
-    let kept = text.trim_end().len();
-    if kept == 0 {
-        span
-    } else {
-        Span::new(span.start, span.start + kept)
+fn trimmed(f: &SourceFile, mut at: Loc) -> Loc {
+    let kept = f.slice(at.span).trim_end().len();
+    if kept > 0 {
+        at.span.end = at.span.start + kept;
     }
+    at
 }
 
 /// One schedule failure as a diagnostic: its code, at its span with its label, the arm that
@@ -155,7 +152,7 @@ pub fn schedule_diagnostic(e: &ScheduleError, sources: &[Arc<SourceFile>]) -> Di
     if let Some((at, label)) = &e.related {
         if let Some(f) = d.file.clone() {
             if at.file == e.loc.file && at.span.end > at.span.start {
-                d = d.with_label(trimmed(&f, at.span), label.clone());
+                d = d.with_label(trimmed(&f, *at).span, label.clone());
             }
         }
     }
@@ -224,7 +221,7 @@ pub fn schedule_diagnostics(c: &Compilation) -> Vec<Diagnostic> {
     if !out.is_empty() {
         return out;
     }
-    let vectors: TaskVectors = c.vectors();
+    let vectors = c.vectors();
     let mut failed = HashSet::new();
     for cur in &c.program.curricula {
         if let Err(e) = c.schedule_with(cur, &vectors, &steps) {
@@ -317,7 +314,7 @@ fn grid_diagnostic(
         .as_ref()
         .is_some_and(|f| sources.get(at.file).is_some_and(|s| Arc::ptr_eq(s, f)));
     if let (true, Some(f)) = (same_file && at.span.end > at.span.start, d.file.clone()) {
-        d = d.with_label(trimmed(&f, at.span), "in this sweep's grid");
+        d = d.with_label(trimmed(&f, at).span, "in this sweep's grid");
     } else if d.file.is_none() {
         d = placed(d, sources, at, "in this sweep's grid");
     }
