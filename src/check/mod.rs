@@ -1,8 +1,10 @@
 //! The checker: names across a file and its imports, types, the reward-shape rule, params
 //! ranges, rule coverage, curricula; diagnostics as data; the checked model ([`model`]).
 //!
-//! Front doors: [`check_files`] (every diagnostic of every file, the CLI's `check`) and
-//! [`load_program`] (one file's [`Program`], used by `plan`).
+//! Front doors: [`check_files`] (every diagnostic of every file) and [`load_program`] (one
+//! file's [`Program`]). `kcacc check`, `kcacc plan` and the language server go through
+//! `plan::check_and_schedule`, which runs [`check_files`] and then schedules what checked:
+//! whether a rule arm gives a stage its length is the schedule's to say, not the checker's.
 
 mod checker;
 pub mod codes;
