@@ -87,22 +87,23 @@ fn close(name: &str, got: &[f32], want: &[f32]) {
 /// Move the LayerNorm gains and biases (of the critics and their targets) off their
 /// initial 1 and 0, so that the gradients see a gain that matters.
 fn perturb_layer_norms(sac: &Sac) {
-    let specs = sac.critic.specs.clone();
     for flat in [sac.critic.flat_values().unwrap(), sac.target.clone()] {
-        kernels::write_host(Kernels::Composite, &flat, |d| {
-            for s in specs.iter().filter(|s| s.name.contains(".ln.")) {
-                for (i, v) in d[s.offset..s.offset + s.len()].iter_mut().enumerate() {
-                    let w = (i as f32 * 1.7 + s.offset as f32).sin();
-                    *v = if s.name.ends_with("weight") {
-                        1.0 + 0.4 * w
-                    } else {
-                        0.3 * w
-                    };
-                }
+        let mut host = kernels::to_host(&flat).unwrap();
+        for s in sac.critic.specs.iter().filter(|s| s.name.contains(".ln.")) {
+            for (i, v) in host[s.offset..s.offset + s.len()].iter_mut().enumerate() {
+                let w = (i as f32 * 1.7 + s.offset as f32).sin();
+                *v = if s.name.ends_with("weight") {
+                    1.0 + 0.4 * w
+                } else {
+                    0.3 * w
+                };
             }
-        })
-        .unwrap();
+        }
+        kernels::write_host(Kernels::Composite, &flat, |d| d.copy_from_slice(&host)).unwrap();
     }
+    // the parameters kept their other values
+    let values = kernels::to_host(&sac.critic.flat_values().unwrap()).unwrap();
+    assert!(values.iter().filter(|v| **v != 0.0).count() > values.len() / 2);
 }
 
 fn check_update_gradients(mode: Kernels, layer_norm: bool) {
