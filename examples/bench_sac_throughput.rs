@@ -291,10 +291,8 @@ fn main() {
             for &b in &batches {
                 let ([(w0, c0), (w1, c1)], each) =
                     compare_layer_norm(obs, b, updates, kernels, rounds.max(1));
-                let rounds: Vec<String> = each
-                    .iter()
-                    .map(|[a, b]| format!("{a:.1}/{b:.1}"))
-                    .collect();
+                let rounds: Vec<String> =
+                    each.iter().map(|[a, b]| format!("{a:.1}/{b:.1}")).collect();
                 println!(
                     "LAYERNORM obs={obs} batch={b} off_cpu_time_updates_per_s={c0:.1} \
                      on_cpu_time_updates_per_s={c1:.1} ratio_on_off_cpu={:.3} \

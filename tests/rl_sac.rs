@@ -438,8 +438,15 @@ impl Demos {
             let st = self.env.step(&act, &mut next).unwrap();
             self.t += 1;
             let truncated = st.truncated || self.t % 30 == 0;
-            sac.observe_demo(&self.obs, &act, st.reward as f32, &next, st.terminated, truncated)
-                .unwrap();
+            sac.observe_demo(
+                &self.obs,
+                &act,
+                st.reward as f32,
+                &next,
+                st.terminated,
+                truncated,
+            )
+            .unwrap();
             self.obs = next;
             if truncated {
                 self.episode += 1;
@@ -775,7 +782,10 @@ fn layer_norm_pass(
 /// Inputs whose normalised outputs all keep a distance from the ReLU's kink.
 fn layer_norm_inputs(dims: (usize, usize, usize)) -> [Vec<f32>; 4] {
     let (k, rows, o) = dims;
-    let z: Vec<f32> = noise(k * rows * o, 3).iter().map(|v| 2.0 * v + 0.5).collect();
+    let z: Vec<f32> = noise(k * rows * o, 3)
+        .iter()
+        .map(|v| 2.0 * v + 0.5)
+        .collect();
     let gain: Vec<f32> = noise(k * o, 4).iter().map(|v| 1.0 + 0.5 * v).collect();
     let beta: Vec<f32> = noise(k * o, 5).iter().map(|v| 0.3 * v).collect();
     let c = noise(k * rows * o, 6);
@@ -873,7 +883,10 @@ fn layer_norm_backward_matches_finite_differences() {
                 checked += 1;
             }
         }
-        assert!(checked >= 9 * (checked + skipped) / 10, "{checked} checked, {skipped} skipped");
+        assert!(
+            checked >= 9 * (checked + skipped) / 10,
+            "{checked} checked, {skipped} skipped"
+        );
     }
 }
 
@@ -942,7 +955,11 @@ fn learns_to_reach_a_target_with_demonstrations() {
         "{before:.2} → {after:.2}"
     );
     let s = sac.stats().unwrap();
-    assert_eq!((s.env_steps, s.updates), (1500, 1400), "demonstrations count no step");
+    assert_eq!(
+        (s.env_steps, s.updates),
+        (1500, 1400),
+        "demonstrations count no step"
+    );
 }
 
 #[test]
@@ -968,8 +985,13 @@ fn critic_layer_norm_weights_round_trip_and_mismatches_are_errors() {
     ] {
         assert!(names.contains(&n), "{n} in {names:?}");
     }
-    assert!(!names.iter().any(|n| n.starts_with("actor.") && n.contains(".ln.")));
-    assert!(!names.contains(&"critic.l2.ln.weight"), "the output layer has none");
+    assert!(!names
+        .iter()
+        .any(|n| n.starts_with("actor.") && n.contains(".ln.")));
+    assert!(
+        !names.contains(&"critic.l2.ln.weight"),
+        "the output layer has none"
+    );
     let gain = ta.iter().find(|t| t.0 == "critic.l0.ln.weight").unwrap();
     assert_eq!(gain.1, vec![2, 32]);
     assert!(
@@ -978,8 +1000,14 @@ fn critic_layer_norm_weights_round_trip_and_mismatches_are_errors() {
             .any(|b| f32::from_le_bytes(b.try_into().unwrap()) != 1.0),
         "Adam moved the gains"
     );
-    let target_gain = ta.iter().find(|t| t.0 == "target.critic.l0.ln.weight").unwrap();
-    assert_ne!(gain.2, target_gain.2, "the targets trail the critics (Polyak)");
+    let target_gain = ta
+        .iter()
+        .find(|t| t.0 == "target.critic.l0.ln.weight")
+        .unwrap();
+    assert_ne!(
+        gain.2, target_gain.2,
+        "the targets trail the critics (Polyak)"
+    );
 
     let mut b = Sac::new(3, 1, &ln, 99, &Device::Cpu).unwrap();
     b.load_weights(&p1).unwrap();
@@ -1011,7 +1039,11 @@ fn critic_layer_norm_weights_round_trip_and_mismatches_are_errors() {
     }
     let after = dir.path().join("plain1.safetensors");
     plain.save_weights(&after).unwrap();
-    assert_eq!(tensors_of(&before), tensors_of(&after), "a refused file changes nothing");
+    assert_eq!(
+        tensors_of(&before),
+        tensors_of(&after),
+        "a refused file changes nothing"
+    );
     match b.load_weights(&before) {
         Err(RlError::Incompatible { what, .. }) => assert!(what.contains("LayerNorm"), "{what}"),
         other => panic!("{other:?}"),
@@ -1056,13 +1088,18 @@ fn stage_switches_keep_layer_norm_with_the_weights() {
     sac.save_weights(&p).unwrap();
     sac.switch_stage(&ln, &Transfer::EVERYTHING).unwrap();
     sac.save_weights(&q).unwrap();
-    assert_eq!(tensors_of(&p), tensors_of(&q), "the gains and biases carry over");
+    assert_eq!(
+        tensors_of(&p),
+        tensors_of(&q),
+        "the gains and biases carry over"
+    );
     assert!(matches!(
         sac.switch_stage(&small_config(), &Transfer::EVERYTHING),
         Err(RlError::Transfer { .. })
     ));
     // without the weights the networks are rebuilt, and train
-    sac.switch_stage(&small_config(), &Transfer::NOTHING).unwrap();
+    sac.switch_stage(&small_config(), &Transfer::NOTHING)
+        .unwrap();
     assert!(!sac.config().critic_layer_norm);
     train(&mut sac, &mut env, 60, &mut ep);
     sac.save_weights(&q).unwrap();
@@ -1090,7 +1127,12 @@ fn default_learner_files_keep_their_format() {
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(ck.join(kcac::rl::CHECKPOINT_META)).unwrap())
             .unwrap();
-    let keys: Vec<&str> = json.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    let keys: Vec<&str> = json
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
     let mut keys = keys;
     keys.sort();
     assert_eq!(
@@ -1155,7 +1197,10 @@ fn default_learner_files_keep_their_format() {
     let meta = meta.metadata().clone().unwrap();
     let mut meta_keys: Vec<&str> = meta.keys().map(|k| k.as_str()).collect();
     meta_keys.sort();
-    assert_eq!(meta_keys, ["act_dim", "format", "hidden", "obs_dim", "version"]);
+    assert_eq!(
+        meta_keys,
+        ["act_dim", "format", "hidden", "obs_dim", "version"]
+    );
     // A configuration written before the two fields existed still reads, with both off.
     let old: SacConfig = serde_json::from_value(json["config"].clone()).unwrap();
     assert_eq!(old, cfg);

@@ -425,7 +425,13 @@ impl Sac {
         if !self.critic_shape.hidden.is_empty() {
             let file_ln = names.iter().any(|n| n.starts_with("critic.l0.ln."));
             if file_ln != self.config.critic_layer_norm {
-                let has = |b: bool| if b { "have LayerNorm" } else { "have no LayerNorm" };
+                let has = |b: bool| {
+                    if b {
+                        "have LayerNorm"
+                    } else {
+                        "have no LayerNorm"
+                    }
+                };
                 return Err(RlError::Incompatible {
                     path: loaded.path.clone(),
                     what: format!(
@@ -453,9 +459,11 @@ impl Sac {
         let known = |n: &str| {
             n == "log_alpha"
                 || self.actor.specs.iter().any(|s| s.name == n)
-                || self.critic.specs.iter().any(|s| {
-                    s.name == n || n.strip_prefix("target.") == Some(s.name.as_str())
-                })
+                || self
+                    .critic
+                    .specs
+                    .iter()
+                    .any(|s| s.name == n || n.strip_prefix("target.") == Some(s.name.as_str()))
         };
         if let Some(extra) = names.iter().find(|n| !known(n)) {
             return Err(RlError::Incompatible {

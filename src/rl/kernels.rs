@@ -473,7 +473,12 @@ fn lane_sum(a: &[f32], b: &[f32], c: &[f32], f: impl Fn(f32, f32, f32) -> f32) -
         c.chunks_exact(LANES),
     );
     let mut tail = 0f32;
-    for ((x, y), z) in ca.remainder().iter().zip(cb.remainder()).zip(cc.remainder()) {
+    for ((x, y), z) in ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .zip(cc.remainder())
+    {
         tail += f(*x, *y, *z);
     }
     for ((x, y), z) in ca.zip(cb).zip(cc) {
@@ -592,8 +597,7 @@ pub fn layer_norm_bwd(mode: Kernels, g: &Tensor, z: &Tensor, gain: &Tensor) -> R
                     let (mean, rstd) = row_stats(zr);
                     let gr = &mut d[base + off..base + off + o];
                     let m1 = lane_sum(gr, &gain, zr, |g, gm, _| g * gm) * inv;
-                    let m2 =
-                        lane_sum(gr, &gain, zr, |g, gm, x| g * gm * (x - mean)) * rstd * inv;
+                    let m2 = lane_sum(gr, &gain, zr, |g, gm, x| g * gm * (x - mean)) * rstd * inv;
                     for ((v, &x), &gm) in gr.iter_mut().zip(zr).zip(&gain) {
                         let xhat = (x - mean) * rstd;
                         *v = rstd * (*v * gm - m1 - xhat * m2);

@@ -237,7 +237,11 @@ impl MlpShape {
             }
             if self.normalised(l) {
                 let (name, ko) = (self.name, vec![k, o]);
-                v.push((format!("{name}.l{l}.ln.weight"), ko.clone(), Init::Const(1.0)));
+                v.push((
+                    format!("{name}.l{l}.ln.weight"),
+                    ko.clone(),
+                    Init::Const(1.0),
+                ));
                 v.push((format!("{name}.l{l}.ln.bias"), ko, Init::Const(0.0)));
             }
         }

@@ -195,7 +195,10 @@ pub(crate) fn validate_config(c: &SacConfig) -> Result<()> {
         }
     }
     if !(c.demo_ratio.is_finite() && (0.0..=1.0).contains(&c.demo_ratio)) {
-        return bad(format!("demo_ratio must lie in [0, 1], got {}", c.demo_ratio));
+        return bad(format!(
+            "demo_ratio must lie in [0, 1], got {}",
+            c.demo_ratio
+        ));
     }
     if !(1..=1000).contains(&c.n_step) {
         return bad(format!("n_step must lie in 1..=1000, got {}", c.n_step));
@@ -638,12 +641,17 @@ impl Sac {
             self.demo.sample_indices(&mut self.rng, &mut ws.idx[..nd]);
         }
         if nd < b {
-            self.buffer
-                .sample_indices(&mut self.rng, &mut ws.idx[nd..]);
+            self.buffer.sample_indices(&mut self.rng, &mut ws.idx[nd..]);
         }
         ws.demo_rows = nd;
         let (online, demo, idx) = (&self.buffer, &self.demo, &ws.idx);
-        let row = |r: usize| if r < nd { (demo, idx[r]) } else { (online, idx[r]) };
+        let row = |r: usize| {
+            if r < nd {
+                (demo, idx[r])
+            } else {
+                (online, idx[r])
+            }
+        };
         kernels::write_host(k, &ws.obs2, |d| {
             let (first, second) = d.split_at_mut(b * o);
             for r in 0..b {

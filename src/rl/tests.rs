@@ -189,9 +189,9 @@ fn check_update_gradients(mode: Kernels, layer_norm: bool) {
                 layers,
                 layer_norm,
             )
-                .unwrap()
-                .squeeze(1)
-                .unwrap()
+            .unwrap()
+            .squeeze(1)
+            .unwrap()
         })
         .collect();
     let v = (qt[0].minimum(&qt[1]).unwrap() - (logp_next.detach() * alpha).unwrap()).unwrap();
