@@ -809,9 +809,9 @@ fn layer_norm_kernels_fused_and_composite_agree() {
             assert!((a - b).abs() <= 1e-5 * scale, "{name}[{i}]: {a} vs {b}");
         }
     }
-    // the forward by hand: each row has mean β-ish, and h ≥ 0
+    // the ReLU is in: no negative output, and both sides of the kink occur
     assert!(fused[0].iter().all(|h| *h >= 0.0));
-    assert!(fused[0].iter().any(|h| *h > 0.0) && fused[0].iter().any(|h| *h == 0.0));
+    assert!(fused[0].iter().any(|h| *h > 0.0) && fused[0].contains(&0.0));
 }
 
 /// LayerNorm + ReLU in f64, by hand: (pre-ReLU values, h).
