@@ -636,7 +636,8 @@ impl Sac {
         let target_entropy = self.target_entropy();
         let ws = &mut self.ws;
         let b = ws.b;
-        // Demonstration rows first (RLPD's batch holds both halves, interleaved).
+        // Demonstration rows first (RLPD interleaves the two parts; the order of a batch's
+        // rows does not change the update).
         if nd > 0 {
             self.demo.sample_indices(&mut self.rng, &mut ws.idx[..nd]);
         }
