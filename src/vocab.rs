@@ -126,6 +126,10 @@ pub struct Params {
     /// The share of every batch drawn from the demonstrations (present with `demos`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub demo_ratio: Option<Num>,
+    /// The weight of a behaviour-cloning term on the demonstrations in the actor's loss
+    /// (Nair et al. 2018); absent means none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demo_bc: Option<Num>,
     /// The share of training episodes that begin at a random step along an episode of the
     /// scripted job instead of at the reset state; absent means none.
     #[serde(default, skip_serializing_if = "Option::is_none")]

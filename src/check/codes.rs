@@ -101,7 +101,7 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     (
         "kcac::params::script",
-        "demonstrations or scripted starts without the `script` they come from, or a `demo_ratio` without `demos`",
+        "demonstrations or scripted starts without the `script` they come from, or a `demo_ratio` or `demo_bc` without `demos`",
     ),
     (
         "kcac::scene::unknown_key",

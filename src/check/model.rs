@@ -304,6 +304,7 @@ pub struct ParamSet {
     pub script: Option<Script>,
     pub demos: Option<u32>,
     pub demo_ratio: Option<Num>,
+    pub demo_bc: Option<Num>,
     pub scripted_starts: Option<Num>,
     /// Each written key with where it was written, in source order.
     pub keys: Vec<(String, Loc)>,
@@ -336,6 +337,7 @@ pub fn builtin_default() -> Params {
         script: None,
         demos: 0,
         demo_ratio: None,
+        demo_bc: None,
         scripted_starts: None,
     }
 }
@@ -382,6 +384,7 @@ impl ParamSet {
                 (_, Some(r)) => Some(r.clone()),
                 (_, None) => Some(num(crate::vocab::DEMO_RATIO_DEFAULT)),
             },
+            demo_bc: self.demo_bc.clone().filter(|b| b.value > 0.0),
             scripted_starts: self.scripted_starts.clone().filter(|s| s.value > 0.0),
         };
         (params, filled)

@@ -7,7 +7,7 @@ use crate::sim::ActionMode;
 use crate::syntax::ast::{self, NumLit, ParamValue};
 use crate::syntax::Span;
 
-pub(crate) const PARAM_KEYS: [&str; 17] = [
+pub(crate) const PARAM_KEYS: [&str; 18] = [
     "learning_rate",
     "tau",
     "gamma",
@@ -24,6 +24,7 @@ pub(crate) const PARAM_KEYS: [&str; 17] = [
     "script",
     "demos",
     "demo_ratio",
+    "demo_bc",
     "scripted_starts",
 ];
 
@@ -120,7 +121,7 @@ impl Checker<'_> {
     }
 
     /// `demos` and `scripted_starts` come from a scripted job, which `script` names; a
-    /// `demo_ratio` without demonstrations would silently do nothing.
+    /// `demo_ratio` or `demo_bc` without demonstrations would silently do nothing.
     fn levers_need_script(&mut self, file: usize, set: &model::ParamSet, seen: &[(&str, Span)]) {
         let at = |key: &str| seen.iter().find(|(k, _)| *k == key).map(|(_, s)| *s);
         let uses_script = set.demos.is_some_and(|n| n > 0)
@@ -141,17 +142,25 @@ impl Checker<'_> {
                 .help = Some("add `script grasp`, `script lift` or `script stack`".into());
             }
         }
-        if set.demo_ratio.is_some() && !set.demos.is_some_and(|n| n > 0) {
-            if let Some(span) = at("demo_ratio") {
+        for key in ["demo_ratio", "demo_bc"] {
+            let written = match key {
+                "demo_ratio" => set.demo_ratio.is_some(),
+                _ => set.demo_bc.is_some(),
+            };
+            if !written || set.demos.is_some_and(|n| n > 0) {
+                continue;
+            }
+            if let Some(span) = at(key) {
                 self.error(
                     "kcac::params::script",
                     file,
                     span,
-                    "`demo_ratio` without demonstrations has nothing to sample".to_string(),
+                    format!("`{key}` without demonstrations has nothing to work on"),
                     "no `demos N` in this set",
                 )
-                .help =
-                    Some("add `demos 20` (episodes of the script), or remove `demo_ratio`".into());
+                .help = Some(format!(
+                    "add `demos 20` (episodes of the script), or remove `{key}`"
+                ));
             }
         }
     }
@@ -180,6 +189,7 @@ impl Checker<'_> {
                 script: None,
                 demos: None,
                 demo_ratio: None,
+                demo_bc: None,
                 scripted_starts: None,
                 keys: Vec::new(),
                 loc: self.loc(file, d.node.name.span),
@@ -369,6 +379,15 @@ impl Checker<'_> {
                             v,
                             |x| (0.0..=1.0).contains(&x),
                             "must be in [0, 1]",
+                        )
+                    }
+                    "demo_bc" => {
+                        set.demo_bc = self.number_in(
+                            file,
+                            key,
+                            v,
+                            |x| x >= 0.0 && x.is_finite(),
+                            "must be ≥ 0",
                         )
                     }
                     "scripted_starts" => {

@@ -99,6 +99,10 @@ pub const PARAM_KEYS: &[(&str, &str)] = &[
         "the share of every batch drawn from demonstrations",
     ),
     (
+        "demo_bc",
+        "the weight of a behaviour-cloning term on the demonstrations in the actor's loss",
+    ),
+    (
         "scripted_starts",
         "the share of training episodes that start along a scripted episode",
     ),

@@ -215,6 +215,9 @@ pub fn explain(plan: &Plan) -> String {
                     "demos {} (a {ratio} share of every batch)",
                     p.demos
                 ));
+                if let Some(bc) = &p.demo_bc {
+                    levers.push(format!("demo_bc {} (behaviour cloning on them)", bc.text));
+                }
             }
             if let Some(starts) = &p.scripted_starts {
                 levers.push(format!(

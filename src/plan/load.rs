@@ -811,6 +811,13 @@ impl Validator {
         if !share(&prm.demo_ratio) {
             self.bad(p.key("demo_ratio"), "demo_ratio must be in [0, 1]");
         }
+        if prm
+            .demo_bc
+            .as_ref()
+            .is_some_and(|b| !(b.value >= 0.0 && b.value.is_finite()))
+        {
+            self.bad(p.key("demo_bc"), "demo_bc must be a number ≥ 0");
+        }
         if !share(&prm.scripted_starts) {
             self.bad(
                 p.key("scripted_starts"),

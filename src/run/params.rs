@@ -63,6 +63,7 @@ mod tests {
             script: Some(crate::plan::Script::Lift),
             demos: 10,
             demo_ratio: Some(num("0.25")),
+            demo_bc: None,
             scripted_starts: None,
         };
         let c = sac_config(&p);

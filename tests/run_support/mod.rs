@@ -37,6 +37,7 @@ pub fn params(name: &str, lr: &str) -> Params {
         script: None,
         demos: 0,
         demo_ratio: None,
+        demo_bc: None,
         scripted_starts: None,
     }
 }
