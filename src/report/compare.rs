@@ -1,11 +1,15 @@
 //! Comparing arms (one run directory = one curriculum over several seeds): per arm, final
-//! success, the normalised area under the target stage's success curve and the total
-//! episodes to the threshold, each with a bootstrap interval over seeds; per arm against a
-//! baseline, one claim line with the intervals of the differences and a verdict.
+//! success and the normalised area under the target stage's success curve (means with
+//! Student's t intervals over seeds) and the total episodes to the threshold (a censored
+//! figure: the Kaplan–Meier median with its Brookmeyer–Crowley interval); per arm against a
+//! baseline, one claim line: Welch's t for the differences of means, the log-rank test for
+//! the censored figures, Holm's correction over the report's tests, and what the seeds can
+//! resolve (docs/running.md, "Statistics").
 
 use super::learnability::Learnability;
-use super::stats::{self, Interval, Verdict};
+use super::stats::{self, Bounds, Interval, Method, Power, Verdict};
 use super::summary::{CurriculumSummary, MeanStd};
+use super::survival::{self, KaplanMeier, LogRank, Observation};
 use super::ReportError;
 use crate::text::signed;
 use std::path::{Path, PathBuf};
@@ -15,15 +19,23 @@ use std::path::{Path, PathBuf};
 pub struct ArmStats {
     pub label: String,
     pub seeds: usize,
+    /// The mean with its Student's t interval.
     pub final_success: Option<Interval>,
+    /// The interquartile mean of final success (a bootstrap interval from
+    /// [`stats::IQM_MIN_SEEDS`] seeds).
+    pub final_iqm: Option<Interval>,
     pub auc: Option<Interval>,
     /// Seeds that reached the threshold.
     pub reached: usize,
     /// Total episodes to the threshold over the seeds that reached it.
     pub total_reached: Option<MeanStd>,
     /// Total episodes to the threshold over all seeds, a seed that never reached it counted
-    /// as the episodes it ran: a lower bound when `censored`.
+    /// as the episodes it ran: a lower bound when `censored` (Student's t interval;
+    /// `comparison.csv` only).
     pub total: Option<Interval>,
+    /// Total episodes to the threshold: the Kaplan–Meier median, censored seeds at the
+    /// episodes they ran.
+    pub total_km: Option<KaplanMeier>,
     pub censored: bool,
 }
 
@@ -44,17 +56,50 @@ fn totals(s: &CurriculumSummary) -> Vec<f64> {
         .collect()
 }
 
+/// Each seed's total episodes to the threshold as a censored observation.
+fn total_observations(s: &CurriculumSummary) -> Vec<Observation> {
+    s.seeds
+        .iter()
+        .map(|x| {
+            Observation::of(
+                x.total_to_threshold.map(f64::from),
+                f64::from(x.total_episodes),
+            )
+        })
+        .collect()
+}
+
 fn finite(xs: impl Iterator<Item = f64>) -> Vec<f64> {
     xs.filter(|x| x.is_finite()).collect()
 }
 
+/// Success values are the task's metric, usually in [0, 1]: when every value given lies in
+/// [0, 1], intervals are clipped to it (a difference to [−1, 1]).
+fn success_bounds(values: &[&[f64]], difference: bool) -> Bounds {
+    let fractions = values
+        .iter()
+        .all(|xs| xs.iter().all(|x| (0.0..=1.0).contains(x)));
+    match (fractions, difference) {
+        (false, _) => None,
+        (true, false) => stats::FRACTION,
+        (true, true) => stats::FRACTION_DIFFERENCE,
+    }
+}
+
+/// A mean of success values with its t interval.
+fn success_mean(xs: &[f64]) -> Option<Interval> {
+    stats::mean_interval(xs, success_bounds(&[xs], false))
+}
+
 pub fn arm_stats(s: &CurriculumSummary) -> ArmStats {
     let reached = s.reached();
+    let f = finals(s);
     ArmStats {
         label: s.label.clone(),
         seeds: s.seeds.len(),
-        final_success: stats::bootstrap_mean(&finals(s)),
-        auc: stats::bootstrap_mean(&aucs(s)),
+        final_success: success_mean(&f),
+        final_iqm: stats::iqm_interval(&f),
+        auc: success_mean(&aucs(s)),
         reached,
         total_reached: MeanStd::of(
             &s.seeds
@@ -62,7 +107,8 @@ pub fn arm_stats(s: &CurriculumSummary) -> ArmStats {
                 .filter_map(|x| x.total_to_threshold.map(f64::from))
                 .collect::<Vec<_>>(),
         ),
-        total: stats::bootstrap_mean(&totals(s)),
+        total: stats::mean_interval(&totals(s), None),
+        total_km: survival::kaplan_meier(&total_observations(s)),
         censored: reached < s.seeds.len(),
     }
 }
@@ -71,29 +117,18 @@ pub fn arm_stats(s: &CurriculumSummary) -> ArmStats {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
     pub ci: Option<Interval>,
+    /// The test's two-sided p-value (Welch's t; the exact permutation test when neither arm
+    /// has any spread); `None` without one.
+    pub p: Option<f64>,
+    /// The p-value after Holm's correction over every test of the report's claims.
+    pub holm: Option<f64>,
     pub verdict: Verdict,
     /// Why the verdict is inconclusive whatever the interval says.
     pub note: Option<&'static str>,
 }
 
-/// An arm against the baseline.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Claim {
-    pub arm: String,
-    pub baseline: String,
-    /// Final success, higher is better.
-    pub final_success: Difference,
-    /// Normalised AUC of the target stage's success, higher is better.
-    pub auc: Difference,
-    /// Total episodes to the threshold, relative (−0.38 = 38 % fewer), fewer is better.
-    pub episodes: Difference,
-    pub arm_total: Option<Interval>,
-    pub baseline_total: Option<Interval>,
-    pub arm_reached: (usize, usize),
-    pub baseline_reached: (usize, usize),
-}
-
-/// A difference's verdict: inconclusive without data or with fewer than 2 seeds an arm.
+/// A difference's verdict from its interval alone: inconclusive without data or with fewer
+/// than 2 seeds an arm (`kcacc rules fit` judges its bootstrap intervals so).
 pub fn difference(
     ci: Option<Interval>,
     higher_is_better: bool,
@@ -105,39 +140,136 @@ pub fn difference(
         Some(_) if n_a < 2 || n_b < 2 => (Verdict::Inconclusive, Some("fewer than 2 seeds")),
         Some(d) => (Verdict::of(d, higher_is_better), None),
     };
-    Difference { ci, verdict, note }
-}
-
-/// `arm` against `baseline`. A seed that never reached the threshold counts as the episodes
-/// it ran, a lower bound: "fewer" is supported only when every seed of the arm reached it,
-/// and contradicted only when every seed of the baseline did.
-pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary) -> Claim {
-    let (fa, fb) = (finals(arm), finals(baseline));
-    let (aa, ab) = (aucs(arm), aucs(baseline));
-    let (ta, tb) = (totals(arm), totals(baseline));
-    let episodes = episodes_difference(
-        &ta,
-        &tb,
-        arm.reached() < arm.seeds.len(),
-        baseline.reached() < baseline.seeds.len(),
-    );
-    Claim {
-        arm: arm.label.clone(),
-        baseline: baseline.label.clone(),
-        final_success: difference(stats::bootstrap_diff(&fa, &fb), true, fa.len(), fb.len()),
-        auc: difference(stats::bootstrap_diff(&aa, &ab), true, aa.len(), ab.len()),
-        episodes,
-        arm_total: stats::bootstrap_mean(&ta),
-        baseline_total: stats::bootstrap_mean(&tb),
-        arm_reached: (arm.reached(), arm.seeds.len()),
-        baseline_reached: (baseline.reached(), baseline.seeds.len()),
+    Difference {
+        ci,
+        p: None,
+        holm: None,
+        verdict,
+        note,
     }
 }
 
+/// mean(a) − mean(b) by [`stats::welch`] (success values: clipped as [`success_bounds`]
+/// says) and its verdict.
+pub fn mean_difference(a: &[f64], b: &[f64], higher_is_better: bool) -> Difference {
+    let Some(d) = stats::welch(a, b, success_bounds(&[a, b], true)) else {
+        return difference(None, higher_is_better, a.len(), b.len());
+    };
+    let note = match d.ci.method {
+        Method::Single => Some("fewer than 2 seeds"),
+        _ => None,
+    };
+    Difference {
+        ci: Some(d.ci),
+        p: d.p,
+        holm: None,
+        verdict: Verdict::of_difference(&d, higher_is_better),
+        note,
+    }
+}
+
+/// A censored figure of two arms (fewer is better): each arm's Kaplan–Meier median and the
+/// log-rank test between them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeToEvent {
+    pub arm: Option<KaplanMeier>,
+    pub baseline: Option<KaplanMeier>,
+    pub test: Option<LogRank>,
+    pub holm: Option<f64>,
+    pub verdict: Verdict,
+    pub note: Option<&'static str>,
+    /// The smallest hazard ratio the test's events resolve at 80 % power.
+    pub detectable_hazard_ratio: Option<f64>,
+}
+
+/// `a` against `b`, "sooner" the claim: supported when the log-rank test rejects at 5 % with
+/// `a` getting there sooner (more events than expected), contradicted when `b` does.
+pub fn time_to_event(a: &[Observation], b: &[Observation]) -> TimeToEvent {
+    let test = survival::log_rank(a, b);
+    let (verdict, note) = match &test {
+        _ if a.is_empty() || b.is_empty() => (Verdict::Inconclusive, Some("no data")),
+        _ if a.len() < 2 || b.len() < 2 => (Verdict::Inconclusive, Some("fewer than 2 seeds")),
+        None => (Verdict::Inconclusive, Some("no seed of either arm got there")),
+        Some(t) => match Verdict::of_test(Some(t.p), t.sooner(), true) {
+            Verdict::Inconclusive if t.min_p >= stats::ALPHA => (
+                Verdict::Inconclusive,
+                Some("no ordering of so few seeds reaches 5 %"),
+            ),
+            v => (v, None),
+        },
+    };
+    TimeToEvent {
+        arm: survival::kaplan_meier(a),
+        baseline: survival::kaplan_meier(b),
+        detectable_hazard_ratio: test
+            .as_ref()
+            .and_then(|t| survival::detectable_hazard_ratio(t.events, a.len(), b.len())),
+        test,
+        holm: None,
+        verdict,
+        note,
+    }
+}
+
+/// An arm against the baseline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    pub arm: String,
+    pub baseline: String,
+    /// Final success, higher is better.
+    pub final_success: Difference,
+    /// Normalised AUC of the target stage's success, higher is better.
+    pub auc: Difference,
+    /// Total episodes to the threshold, censored; fewer (sooner) is better.
+    pub episodes: TimeToEvent,
+    /// Target-stage steps to the first solved evaluation episode, censored; fewer is better.
+    /// `None` unless both arms have evaluations of the target stage.
+    pub first_solved: Option<TimeToEvent>,
+    pub arm_reached: (usize, usize),
+    pub baseline_reached: (usize, usize),
+    /// What the seeds resolve in final success and AUC (80 % power, two-sided α 0.05).
+    pub final_power: Option<Power>,
+    pub auc_power: Option<Power>,
+}
+
+/// `arm` against `baseline` (without Holm's correction: [`claims`] applies it).
+pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary) -> Claim {
+    let (fa, fb) = (finals(arm), finals(baseline));
+    let (aa, ab) = (aucs(arm), aucs(baseline));
+    Claim {
+        arm: arm.label.clone(),
+        baseline: baseline.label.clone(),
+        final_success: mean_difference(&fa, &fb, true),
+        auc: mean_difference(&aa, &ab, true),
+        episodes: time_to_event(&total_observations(arm), &total_observations(baseline)),
+        first_solved: None,
+        arm_reached: (arm.reached(), arm.seeds.len()),
+        baseline_reached: (baseline.reached(), baseline.seeds.len()),
+        final_power: stats::power(&fa, &fb),
+        auc_power: stats::power(&aa, &ab),
+    }
+}
+
+/// The target-stage steps to the first solved evaluation of the seeds with evaluations,
+/// censored at the target-stage steps they trained.
+fn first_solved_observations(l: &Learnability) -> Vec<Observation> {
+    l.seeds
+        .iter()
+        .filter(|s| s.evaluated)
+        .map(|s| {
+            Observation::of(
+                s.first_solved.map(|x| x as f64),
+                s.target_steps.unwrap_or(0) as f64,
+            )
+        })
+        .collect()
+}
+
 /// Total episodes to the threshold of `ta` against `tb` (per seed, a seed that never reached
-/// it at the episodes it ran): the relative difference, fewer is better. A censored total
-/// is a lower bound, so "fewer" is supported only when no seed of `ta` is censored, and
-/// contradicted only when no seed of `tb` is.
+/// it at the episodes it ran) as `kcacc rules fit` compares them: the relative difference
+/// with its percentile bootstrap interval, fewer is better. A censored total is a lower
+/// bound, so "fewer" is supported only when no seed of `ta` is censored, and contradicted
+/// only when no seed of `tb` is. (The report's claims use [`time_to_event`].)
 pub fn episodes_difference(
     ta: &[f64],
     tb: &[f64],
@@ -164,77 +296,234 @@ pub fn episodes_difference(
     episodes
 }
 
-fn verdict_text(d: &Difference) -> String {
-    match d.note {
-        Some(note) => format!("{} ({note})", d.verdict.as_str()),
-        None => d.verdict.as_str().to_string(),
+fn verdict_text(verdict: Verdict, note: Option<&str>) -> String {
+    match note {
+        Some(note) => format!("{} ({note})", verdict.as_str()),
+        None => verdict.as_str().to_string(),
+    }
+}
+
+/// `p 0.012`, `p < 0.001`.
+pub fn p_text(p: f64) -> String {
+    if p < 0.001 {
+        "p < 0.001".into()
+    } else {
+        format!("p {p:.3}")
+    }
+}
+
+/// `; p 0.012, Holm 0.036`.
+fn tests_text(p: Option<f64>, holm: Option<f64>) -> String {
+    match (p, holm) {
+        (Some(p), Some(h)) => format!("{}, Holm {}", p_text(p), &p_text(h)[2..]),
+        (Some(p), None) => p_text(p),
+        _ => String::new(),
     }
 }
 
 fn absolute(name: &str, d: &Difference) -> String {
-    match &d.ci {
-        None => format!("{name} — no data"),
-        Some(ci) => format!(
-            "{name} {} (95 % CI of the difference [{}, {}]) — {}",
-            signed(ci.estimate, 2),
-            signed(ci.lo, 2),
-            signed(ci.hi, 2),
-            verdict_text(d)
+    let Some(ci) = &d.ci else {
+        return format!("{name} — no data");
+    };
+    let tests = tests_text(d.p, d.holm);
+    let how = match ci.method {
+        Method::Single => "one seed in an arm: no interval".to_string(),
+        Method::NoSpread => format!(
+            "no spread in either arm: no interval; exact permutation test over seed labels{}",
+            if tests.is_empty() {
+                String::new()
+            } else {
+                format!(", {tests}")
+            }
         ),
+        method => {
+            let kind = match method {
+                Method::Welch { df } => format!("Welch t, df {df:.1}"),
+                Method::StudentT { df } => format!("t, df {df:.0}"),
+                _ => "percentile bootstrap".to_string(),
+            };
+            format!(
+                "95 % CI of the difference [{}, {}], {kind}{}",
+                signed(ci.lo, 2),
+                signed(ci.hi, 2),
+                if tests.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {tests}")
+                }
+            )
+        }
+    };
+    format!(
+        "{name} {} ({how}) — {}",
+        signed(ci.estimate, 2),
+        verdict_text(d.verdict, d.note)
+    )
+}
+
+/// A count (episodes, steps) as the report prints it.
+fn count(x: f64) -> String {
+    format!("{x:.0}")
+}
+
+/// A Kaplan–Meier median with its interval: `10 [9, 11]`; not reached within the follow-up:
+/// `≥30`; an end of the interval beyond the follow-up: `≥30` in its place.
+pub fn km_text(km: &Option<KaplanMeier>) -> String {
+    let Some(km) = km else {
+        return "—".into();
+    };
+    let beyond = format!("≥{}", count(km.follow_up));
+    let end = |x: Option<f64>| x.map_or(beyond.clone(), count);
+    match km.lo {
+        None => beyond,
+        Some(_) => format!("{} [{}, {}]", end(km.median), end(km.lo), end(km.hi)),
     }
 }
 
-fn total_text(ci: &Option<Interval>, censored: bool) -> String {
-    match ci {
-        None => "—".into(),
-        Some(ci) => format!("{}{:.0}", if censored { "≥" } else { "" }, ci.estimate),
-    }
+fn censored_text(name: &str, t: &TimeToEvent, reached: Option<((usize, usize), (usize, usize))>) -> String {
+    let reached = reached.map_or(String::new(), |((a, n), (b, m))| {
+        format!("; reached by {a} of {n} vs {b} of {m} seeds")
+    });
+    let test = match &t.test {
+        None => String::new(),
+        Some(lr) => format!(
+            "; log-rank, {}: {}",
+            if lr.exact {
+                "exact over seed labels"
+            } else {
+                "χ² approximation"
+            },
+            tests_text(Some(lr.p), t.holm)
+        ),
+    };
+    format!(
+        "{name}: median {} vs {} (Kaplan–Meier{reached}{test}) — {}",
+        km_text(&t.arm),
+        km_text(&t.baseline),
+        verdict_text(t.verdict, t.note)
+    )
 }
 
 impl Claim {
     /// `claim: <arm> vs <baseline>: final success +0.23 (95 % CI of the difference [+0.05,
-    /// +0.41]) — supported; AUC …; total episodes to threshold −38 % …`.
+    /// +0.41], Welch t, df 3.8; p 0.030, Holm 0.090) — supported; AUC …; total episodes to
+    /// threshold: median 10 [9, 11] vs ≥30 (Kaplan–Meier; reached by …; log-rank …) — …`.
     pub fn line(&self) -> String {
-        let pct = |x: f64| format!("{} %", signed(100.0 * x, 0));
-        let episodes = match &self.episodes.ci {
-            None => "total episodes to threshold — no data".to_string(),
-            Some(ci) => format!(
-                "total episodes to threshold {} ({} vs {}; 95 % CI [{}, {}]; reached by {} of {} \
-                 vs {} of {} seeds) — {}",
-                pct(ci.estimate),
-                total_text(&self.arm_total, self.arm_reached.0 < self.arm_reached.1),
-                total_text(
-                    &self.baseline_total,
-                    self.baseline_reached.0 < self.baseline_reached.1
-                ),
-                pct(ci.lo),
-                pct(ci.hi),
-                self.arm_reached.0,
-                self.arm_reached.1,
-                self.baseline_reached.0,
-                self.baseline_reached.1,
-                verdict_text(&self.episodes)
-            ),
-        };
-        format!(
+        let mut line = format!(
             "claim: {} vs {}: {}; {}; {}",
             self.arm,
             self.baseline,
             absolute("final success", &self.final_success),
             absolute("AUC", &self.auc),
-            episodes
-        )
+            censored_text(
+                "total episodes to threshold",
+                &self.episodes,
+                Some((self.arm_reached, self.baseline_reached))
+            )
+        );
+        if let Some(f) = &self.first_solved {
+            line.push_str("; ");
+            line.push_str(&censored_text(
+                "target-stage steps to the first solved evaluation",
+                f,
+                None,
+            ));
+        }
+        line
+    }
+
+    /// What the seeds resolve: `power: at the spread these seeds show, 3 vs 3 seeds resolve
+    /// a difference of 0.32 in final success (pooled SD 0.10) and …`.
+    pub fn power_line(&self) -> String {
+        let one = |name: &str, p: &Option<Power>| match p {
+            None => format!("{name}: n/a (fewer than 2 seeds in an arm)"),
+            Some(p) if p.sd == 0.0 => format!("{name}: n/a (no spread in either arm)"),
+            Some(p) => format!("{:.2} in {name} (pooled SD {:.2})", p.mde, p.sd),
+        };
+        let seeds = self
+            .final_power
+            .or(self.auc_power)
+            .map_or(String::new(), |p| format!("{} vs {} seeds ", p.n_a, p.n_b));
+        let mut out = format!(
+            "power: at the spread these seeds show, {seeds}resolve {} and {} with 80 % power \
+             (two-sided α 0.05); smaller differences can hide behind an inconclusive verdict",
+            one("final success", &self.final_power),
+            one("AUC", &self.auc_power),
+        );
+        if let Some(hr) = self.episodes.detectable_hazard_ratio {
+            let events = self.episodes.test.map_or(0, |t| t.events);
+            out.push_str(&format!(
+                "; the log-rank test's {events} events resolve a hazard ratio of {hr:.1} \
+                 (Schoenfeld)"
+            ));
+        }
+        out
+    }
+
+    /// The p-values of this claim's tests, in a fixed order, for Holm's correction.
+    fn p_values(&self) -> Vec<Option<f64>> {
+        vec![
+            self.final_success.p,
+            self.auc.p,
+            self.episodes.test.map(|t| t.p),
+            self.first_solved.as_ref().and_then(|f| f.test.map(|t| t.p)),
+        ]
+    }
+
+    fn set_holm(&mut self, adjusted: &mut impl Iterator<Item = Option<f64>>) {
+        let mut next = || adjusted.next().flatten();
+        self.final_success.holm = next();
+        self.auc.holm = next();
+        self.episodes.holm = next();
+        let h = next();
+        if let Some(f) = &mut self.first_solved {
+            f.holm = h;
+        }
     }
 }
 
-/// The claims of every arm but the baseline against it.
-pub fn claims(summaries: &[CurriculumSummary], baseline: usize) -> Vec<Claim> {
-    summaries
+/// The tests (p-values) of `claims`: the family Holm's correction is over.
+pub fn family(claims: &[Claim]) -> usize {
+    claims
+        .iter()
+        .flat_map(Claim::p_values)
+        .filter(Option::is_some)
+        .count()
+}
+
+/// The claims of every arm but the baseline against it, with Holm's correction over all
+/// their tests; `learn` (per run, as `summaries`; may be empty) adds the steps to the first
+/// solved evaluation.
+pub fn claims(
+    summaries: &[CurriculumSummary],
+    learn: &[Learnability],
+    baseline: usize,
+) -> Vec<Claim> {
+    let mut out: Vec<Claim> = summaries
         .iter()
         .enumerate()
         .filter(|(i, _)| *i != baseline)
-        .map(|(_, s)| claim(s, &summaries[baseline]))
-        .collect()
+        .map(|(i, s)| {
+            let mut c = claim(s, &summaries[baseline]);
+            if let (Some(a), Some(b)) = (learn.get(i), learn.get(baseline)) {
+                if a.evaluated > 0 && b.evaluated > 0 {
+                    c.first_solved = Some(time_to_event(
+                        &first_solved_observations(a),
+                        &first_solved_observations(b),
+                    ));
+                }
+            }
+            c
+        })
+        .collect();
+    let ps: Vec<Option<f64>> = out.iter().flat_map(Claim::p_values).collect();
+    let adjusted = stats::holm(&ps.iter().flatten().copied().collect::<Vec<_>>());
+    let mut adjusted = adjusted.into_iter();
+    let mut per_test = ps.iter().map(|p| p.map(|_| adjusted.next().expect("one each")));
+    for c in &mut out {
+        c.set_holm(&mut per_test);
+    }
+    out
 }
 
 /// One field of `comparison.csv`, written as csv's serializer writes the value (`1.0`,
@@ -258,7 +547,7 @@ fn interval_cells(ci: &Option<Interval>) -> [Cell; 3] {
 }
 
 /// The columns of `comparison.csv` before the per-budget ones.
-const COLUMNS: [&str; 24] = [
+const COLUMNS: [&str; 30] = [
     "label",
     "seeds",
     "final_mean",
@@ -269,6 +558,7 @@ const COLUMNS: [&str; 24] = [
     "auc_hi",
     "reached",
     "episodes_reached_mean",
+    // Over all seeds, censored ones at the episodes they ran (Student's t interval).
     "episodes_mean",
     "episodes_lo",
     "episodes_hi",
@@ -278,7 +568,8 @@ const COLUMNS: [&str; 24] = [
     "threshold",
     "dir",
     // Learnability (target stage): seeds with a solved evaluation episode, the mean over
-    // them and the median with censored seeds as +∞ of its target-stage and total steps.
+    // them and the Kaplan–Meier median (censored seeds at the steps they trained) of its
+    // target-stage and total steps.
     "first_solved_reached",
     "first_solved_steps_mean",
     "first_solved_steps_median",
@@ -286,6 +577,16 @@ const COLUMNS: [&str; 24] = [
     "first_solved_total_steps_median",
     "target_wall_s_mean",
     "target_steps_per_s_mean",
+    // Added with the statistics of issue #22: the IQM of final success, the Kaplan–Meier
+    // median of the total episodes to the threshold with its Brookmeyer–Crowley interval,
+    // and that interval of the first solved evaluation's target-stage steps (empty: not
+    // reached within the follow-up).
+    "final_iqm",
+    "episodes_km_median",
+    "episodes_km_lo",
+    "episodes_km_hi",
+    "first_solved_steps_km_lo",
+    "first_solved_steps_km_hi",
 ];
 
 /// `comparison.csv`: one row per arm; then per budget B (target-stage environment steps)
@@ -333,6 +634,12 @@ pub fn write_csv(
             num(l.first_solved_total.median),
             num(l.wall_s.map(|m| m.mean)),
             num(l.steps_per_s.map(|m| m.mean)),
+            num(a.final_iqm.map(|i| i.estimate)),
+            num(a.total_km.and_then(|k| k.median)),
+            num(a.total_km.and_then(|k| k.lo)),
+            num(a.total_km.and_then(|k| k.hi)),
+            num(l.first_solved.km.and_then(|k| k.lo)),
+            num(l.first_solved.km.and_then(|k| k.hi)),
         ]);
         for ci in &l.at_budget {
             row.extend(interval_cells(ci));
@@ -397,52 +704,94 @@ mod tests {
     }
 
     #[test]
-    fn a_better_arm_is_supported_and_censoring_is_a_lower_bound() {
+    fn a_better_arm_is_supported_by_welch_and_log_rank() {
         let good = arm(
             "good",
             vec![
                 seed(0, 1.0, Some(20)),
                 seed(1, 0.9, Some(30)),
                 seed(2, 0.95, Some(25)),
+                seed(3, 0.85, Some(22)),
             ],
         );
         let bad = arm(
             "bad",
-            vec![seed(0, 0.0, None), seed(1, 0.1, None), seed(2, 0.05, None)],
+            vec![
+                seed(0, 0.0, None),
+                seed(1, 0.1, None),
+                seed(2, 0.05, None),
+                seed(3, 0.2, None),
+            ],
         );
         let stats = arm_stats(&bad);
         assert_eq!((stats.reached, stats.censored), (0, true));
         assert_eq!(stats.total.unwrap().estimate, 110.0);
+        let km = stats.total_km.unwrap();
+        assert_eq!((km.median, km.follow_up), (None, 110.0));
+        assert_eq!(km_text(&stats.total_km), "≥110");
         assert!(stats.total_reached.is_none());
 
         let c = claim(&good, &bad);
+        // Welch: +0.8375, df 5.58 (as scipy's ttest_ind(equal_var=False)).
+        let f = c.final_success.ci.unwrap();
+        assert!(matches!(f.method, Method::Welch { df } if (df - 5.584_615).abs() < 1e-5));
         assert_eq!(c.final_success.verdict, Verdict::Supported);
         assert_eq!(c.auc.verdict, Verdict::Supported);
-        // 35 vs at least 110 episodes: fewer, whatever the censored seeds would have needed.
+        // 4 that reached against 4 that never did: 2 of the 70 labellings are as extreme.
+        let lr = c.episodes.test.unwrap();
+        assert!(lr.exact && (lr.p - 2.0 / 70.0).abs() < 1e-12, "{lr:?}");
         assert_eq!(c.episodes.verdict, Verdict::Supported);
-        let e = c.episodes.ci.unwrap();
-        assert!((e.estimate - (35.0 / 110.0 - 1.0)).abs() < 1e-12);
         let line = c.line();
         assert!(
-            line.starts_with("claim: good vs bad: final success +0.90"),
+            line.starts_with(
+                "claim: good vs bad: final success +0.84 (95 % CI of the difference [+0.70, \
+                 +0.97], Welch t, df 5.6; p < 0.001) — supported; AUC +0.42"
+            ),
             "{line}"
         );
-        assert!(line.contains("−68 % (35 vs ≥110;"), "{line}");
         assert!(
-            line.contains("reached by 3 of 3 vs 0 of 3 seeds) — supported"),
+            line.ends_with(
+                "total episodes to threshold: median 26 [20, 30] vs ≥110 (Kaplan–Meier; \
+                 reached by 4 of 4 vs 0 of 4 seeds; log-rank, exact over seed labels: p 0.029) \
+                 — supported"
+            ),
             "{line}"
         );
+        let power = c.power_line();
+        assert!(power.starts_with("power: at the spread these seeds show, 4 vs 4 seeds resolve 0."), "{power}");
 
-        // The other way round: at least 110 vs 35 is more, a contradiction.
+        // The other way round: a contradiction.
         let r = claim(&bad, &good);
         assert_eq!(r.final_success.verdict, Verdict::Contradicted);
         assert_eq!(r.episodes.verdict, Verdict::Contradicted);
     }
 
     #[test]
-    fn fewer_episodes_than_a_lower_bound_prove_nothing() {
+    fn three_seeds_against_three_cannot_order_a_censored_figure() {
+        let good = arm(
+            "good",
+            vec![seed(0, 1.0, Some(20)), seed(1, 0.9, Some(30)), seed(2, 0.95, Some(25))],
+        );
+        let bad = arm(
+            "bad",
+            vec![seed(0, 0.0, None), seed(1, 0.1, None), seed(2, 0.05, None)],
+        );
+        let c = claim(&good, &bad);
+        assert_eq!(c.final_success.verdict, Verdict::Supported);
+        // Every reached seed before every censored one is 2 of 20 labellings: p 0.1.
+        assert_eq!(c.episodes.verdict, Verdict::Inconclusive);
+        assert_eq!(c.episodes.note, Some("no ordering of so few seeds reaches 5 %"));
+        assert!(
+            c.line().contains("log-rank, exact over seed labels: p 0.100) — inconclusive (no ordering"),
+            "{}",
+            c.line()
+        );
+    }
+
+    #[test]
+    fn a_seed_censored_early_leaves_the_risk_set() {
         // A seed of the arm stopped after 50 episodes without reaching the threshold: it
-        // might have needed more than the baseline's 110.
+        // says its time is above 50, nothing more; the median is that of the others.
         let arm_ = arm(
             "short",
             vec![
@@ -451,25 +800,12 @@ mod tests {
                 ran(2, 0.0, None, 40),
             ],
         );
-        let base = arm(
-            "base",
-            vec![
-                seed(0, 1.0, Some(100)),
-                seed(1, 1.0, Some(100)),
-                seed(2, 1.0, Some(100)),
-            ],
-        );
-        let c = claim(&arm_, &base);
-        let e = c.episodes.ci.unwrap();
-        assert!(e.hi < 0.0, "the interval alone would say fewer: {e:?}");
-        assert_eq!(c.episodes.verdict, Verdict::Inconclusive);
-        assert_eq!(c.episodes.note, Some("censored seeds of this arm"));
-        assert!(c.line().contains("(≥40 vs 110;"), "{}", c.line());
-        // Censored seeds of the baseline: "more" cannot be established.
-        let r = claim(&base, &arm_);
-        assert!(r.episodes.ci.unwrap().lo > 0.0);
-        assert_eq!(r.episodes.verdict, Verdict::Inconclusive);
-        assert_eq!(r.episodes.note, Some("censored seeds of the baseline"));
+        let s = arm_stats(&arm_);
+        let km = s.total_km.unwrap();
+        assert_eq!((km.events, km.follow_up), (2, 50.0));
+        // 30 with 3 at risk, 40 with the 2 left: 2/3 · 1/2 = 1/3, the median 40.
+        assert_eq!(km.median, Some(40.0));
+        assert_eq!(s.total.unwrap().estimate, (30.0 + 40.0 + 50.0) / 3.0);
     }
 
     #[test]

@@ -10,6 +10,7 @@
 use super::read::{EpisodeRec, EvalRec, RunData, SeedData};
 use super::stats::{self, Interval};
 use super::summary::{target_episodes, MeanStd};
+use super::survival::{self, KaplanMeier, Observation};
 
 /// Evaluation rounds behind a budget's success rate: the last ones at or before it.
 pub const RECENT_EVALS: usize = 10;
@@ -49,29 +50,35 @@ pub struct Censored {
     pub seeds: usize,
     /// Mean over the seeds with the event.
     pub mean: Option<f64>,
-    /// Median over all seeds, censored ones as +∞: defined only when more than half of
-    /// them had the event.
+    /// The Kaplan–Meier median over all seeds, each censored one at its follow-up (`None`:
+    /// not reached, or not determined; with every censored seed followed past the events it
+    /// is the median with censored seeds as +∞).
     pub median: Option<f64>,
+    /// The Kaplan–Meier estimate with the median's Brookmeyer–Crowley interval.
+    pub km: Option<KaplanMeier>,
 }
 
 impl Censored {
+    /// Seeds' times, `None` censored after every event (as +∞).
     pub fn of(values: &[Option<f64>]) -> Censored {
-        let done: Vec<f64> = values.iter().flatten().copied().collect();
-        let (k, n) = (done.len(), values.len());
-        let median = (2 * k > n).then(|| {
-            let mut all: Vec<f64> = values.iter().map(|v| v.unwrap_or(f64::INFINITY)).collect();
-            all.sort_by(f64::total_cmp);
-            if n % 2 == 1 {
-                all[n / 2]
-            } else {
-                (all[n / 2 - 1] + all[n / 2]) / 2.0
-            }
-        });
+        let last = values.iter().flatten().copied().fold(0.0, f64::max);
+        Censored::with_follow_up(&values.iter().map(|&v| (v, last)).collect::<Vec<_>>())
+    }
+
+    /// Seeds' (time, follow-up): `None` censored at its follow-up.
+    pub fn with_follow_up(values: &[(Option<f64>, f64)]) -> Censored {
+        let done: Vec<f64> = values.iter().filter_map(|v| v.0).collect();
+        let obs: Vec<Observation> = values
+            .iter()
+            .map(|&(v, follow_up)| Observation::of(v, follow_up))
+            .collect();
+        let km = survival::kaplan_meier(&obs);
         Censored {
-            reached: k,
-            seeds: n,
+            reached: done.len(),
+            seeds: values.len(),
             mean: MeanStd::of(&done).map(|m| m.mean),
-            median,
+            median: km.and_then(|k| k.median),
+            km,
         }
     }
 }
@@ -87,8 +94,8 @@ pub struct Learnability {
     pub evaluated: usize,
     pub first_solved: Censored,
     pub first_solved_total: Censored,
-    /// Per budget: the mean rate over the seeds that have one, with its bootstrap interval
-    /// (`n`: those seeds).
+    /// Per budget: the mean rate over the seeds that have one, with its Student's t interval
+    /// clipped to [0, 1] (`n`: those seeds).
     pub at_budget: Vec<Option<Interval>>,
     pub wall_s: Option<MeanStd>,
     pub steps_per_s: Option<MeanStd>,
@@ -204,8 +211,17 @@ pub fn learnability(run: &RunData, label: &str, budgets: &[u64]) -> Learnability
         .iter()
         .map(|s| seed_figures(run, s, budgets))
         .collect();
-    let steps = |f: fn(&SeedLearnability) -> Option<u64>| -> Vec<Option<f64>> {
-        seeds.iter().map(|s| f(s).map(|x| x as f64)).collect()
+    // Seeds with evaluations of the target stage, censored at the target-stage steps they
+    // trained (in total steps: plus pre-training).
+    let steps = |f: fn(&SeedLearnability) -> Option<u64>, total: bool| {
+        seeds
+            .iter()
+            .filter(|s| s.evaluated)
+            .map(|s| {
+                let follow_up = s.target_steps.unwrap_or(0) + if total { s.pre_steps } else { 0 };
+                (f(s).map(|x| x as f64), follow_up as f64)
+            })
+            .collect::<Vec<_>>()
     };
     let mean = |f: fn(&SeedLearnability) -> Option<f64>| {
         MeanStd::of(&seeds.iter().filter_map(f).collect::<Vec<_>>())
@@ -214,15 +230,16 @@ pub fn learnability(run: &RunData, label: &str, budgets: &[u64]) -> Learnability
         label: label.to_string(),
         budgets: budgets.to_vec(),
         evaluated: seeds.iter().filter(|s| s.evaluated).count(),
-        first_solved: Censored::of(&steps(|s| s.first_solved)),
-        first_solved_total: Censored::of(&steps(|s| s.first_solved_total)),
+        first_solved: Censored::with_follow_up(&steps(|s| s.first_solved, false)),
+        first_solved_total: Censored::with_follow_up(&steps(|s| s.first_solved_total, true)),
         at_budget: (0..budgets.len())
             .map(|i| {
-                stats::bootstrap_mean(
+                stats::mean_interval(
                     &seeds
                         .iter()
                         .filter_map(|s| s.at_budget[i])
                         .collect::<Vec<_>>(),
+                    stats::FRACTION,
                 )
             })
             .collect(),
@@ -359,7 +376,7 @@ mod tests {
     }
 
     #[test]
-    fn the_median_counts_censored_seeds_as_infinite() {
+    fn the_median_is_kaplan_meiers() {
         let c = Censored::of(&[Some(3.0), None, Some(1.0)]);
         assert_eq!(
             (c.reached, c.seeds, c.mean, c.median),

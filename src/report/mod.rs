@@ -2,10 +2,12 @@
 //! spread, one line per curriculum, as the paper's Figures 6–15), evaluation curves, a
 //! whole-curriculum view with stage boundaries, and markdown tables with the paper's
 //! "60 + 900 + 540 = 1500 episodes" accounting, and the comparison between curricula:
-//! final success, area under the success curve and total episodes to the threshold with
-//! bootstrap intervals over seeds, and one claim line per curriculum against a baseline;
-//! and the learnability figures (steps to the first solved evaluation, evaluation success at
-//! fixed step budgets, wall time and throughput of the target stage).
+//! final success and area under the success curve (Student's t intervals over seeds), total
+//! episodes to the threshold (Kaplan–Meier medians), and one claim line per curriculum
+//! against a baseline (Welch's t, log-rank, Holm's correction, the power line); the
+//! learnability figures (steps to the first solved evaluation, evaluation success at
+//! fixed step budgets, wall time and throughput of the target stage); and a performance
+//! profile of final success (docs/running.md, "Statistics").
 
 mod compare;
 mod learnability;
@@ -13,11 +15,13 @@ mod plot;
 mod read;
 pub mod stats;
 mod summary;
+pub mod survival;
 mod table;
 
 pub use crate::text::duration;
 pub use compare::{
-    arm_stats, claim, claims, difference, episodes_difference, ArmStats, Claim, Difference,
+    arm_stats, claim, claims, difference, episodes_difference, mean_difference, time_to_event,
+    ArmStats, Claim, Difference, TimeToEvent,
 };
 pub use learnability::{
     default_budgets, learnability, target_steps, Censored, Learnability, SeedLearnability,
@@ -25,7 +29,8 @@ pub use learnability::{
 };
 pub use plot::{Curve, Figure};
 pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
-pub use stats::{Interval, Verdict};
+pub use stats::{Interval, Method, Verdict};
+pub use survival::{KaplanMeier, LogRank, Observation};
 pub use summary::{first_reaching, solved, summarize, CurriculumSummary, MeanStd, SeedSummary};
 
 pub use crate::plan::Metric;
@@ -138,6 +143,31 @@ pub fn default_out(dirs: &[PathBuf]) -> PathBuf {
     match dirs {
         [one] => crate::run::RunDir::new(one).report_dir(),
         _ => PathBuf::from("report"),
+    }
+}
+
+/// The performance profile of an arm's final success (rliable, Agarwal et al. 2021): at
+/// each τ in [0, 1] (steps of 0.01), the fraction of its seeds with final success above τ.
+pub fn profile(s: &CurriculumSummary) -> Curve {
+    let finals: Vec<f64> = s.seeds.iter().filter_map(|x| x.final_success).collect();
+    let x: Vec<f64> = (0..=100).map(|i| f64::from(i) / 100.0).collect();
+    let mean: Vec<f64> = x
+        .iter()
+        .map(|&t| {
+            let above = finals.iter().filter(|&&v| v > t).count();
+            if finals.is_empty() {
+                0.0
+            } else {
+                above as f64 / finals.len() as f64
+            }
+        })
+        .collect();
+    Curve {
+        label: format!("{} (n={})", s.label, finals.len()),
+        lo: mean.clone(),
+        hi: mean.clone(),
+        x,
+        mean,
     }
 }
 
@@ -469,7 +499,6 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         .map(|(r, l)| summarize(r, l, window, opts.threshold))
         .collect();
     let arms: Vec<ArmStats> = summaries.iter().map(arm_stats).collect();
-    let claims = claims(&summaries, baseline);
     let mut budgets = opts
         .budgets
         .clone()
@@ -481,6 +510,21 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         .zip(&labels)
         .map(|(r, l)| learnability(r, l, &budgets))
         .collect();
+    let claims = claims(&summaries, &learn, baseline);
+    if summaries.len() > 1 {
+        // rliable's performance profile: the fraction of each arm's seeds above τ.
+        let fig = Figure {
+            title: format!("Target task {target}: performance profile of final success"),
+            x_label: "τ (final success: mean success of the last window of target episodes)"
+                .into(),
+            y_label: "fraction of seeds with final success > τ".into(),
+            curves: summaries.iter().map(profile).collect(),
+            markers: vec![],
+            unit_y: true,
+        };
+        files.extend(plot::save(&fig, &opts.out, "profile")?);
+        plot_names.push("profile.png".to_string());
+    }
     let csv_path = opts.out.join("comparison.csv");
     compare::write_csv(
         &csv_path,

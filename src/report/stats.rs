@@ -1,9 +1,23 @@
-//! Statistics over seeds: percentile bootstrap confidence intervals of a mean and of the
-//! difference between two arms' means (each arm's seeds resampled independently). Pure
-//! functions over `&[f64]`; the generator has a fixed seed, so a report is deterministic.
+//! Statistics over seeds, chosen for the 2-10 seeds a run has (docs/running.md,
+//! "Statistics"):
+//!
+//! - a mean: Student's t interval, n − 1 degrees of freedom ([`mean_interval`]);
+//! - a difference of two arms' means: Welch's t interval and test, Welch–Satterthwaite
+//!   degrees of freedom ([`welch`]); when neither arm has any spread, the exact
+//!   permutation test over seed labels ([`permutation_p`]) decides instead;
+//! - the smallest difference two arms' seeds can resolve at 80 % power ([`power`]);
+//! - Holm's correction over the tests of one report ([`holm`]);
+//! - the interquartile mean with a percentile bootstrap interval ([`iqm_interval`]: a
+//!   statistic without a t form, so the bootstrap, and only from [`IQM_MIN_SEEDS`] seeds);
+//! - the percentile bootstrap itself ([`bootstrap_mean`], [`bootstrap_diff`],
+//!   [`bootstrap_relative_diff`]), kept for `kcacc rules fit` and the IQM.
+//!
+//! Censored figures (Kaplan–Meier, log-rank) are in `survival.rs`. Pure functions over
+//! `&[f64]`; every generator has a fixed seed, so a report is deterministic.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// Resamples of every bootstrap in a report.
 pub const RESAMPLES: usize = 10_000;
@@ -11,8 +25,32 @@ pub const RESAMPLES: usize = 10_000;
 pub const SEED: u64 = 0x6b63_6163;
 /// Two-sided confidence level of the intervals.
 pub const LEVEL: f64 = 0.95;
+/// Two-sided significance level of the tests (1 − [`LEVEL`]).
+pub const ALPHA: f64 = 1.0 - LEVEL;
+/// The power of the minimum detectable effect ([`power`]).
+pub const POWER: f64 = 0.8;
+/// Seeds from which the IQM gets a (bootstrap) interval; below it, the point alone.
+pub const IQM_MIN_SEEDS: usize = 10;
+/// Seed labellings an exact permutation test enumerates at most.
+pub const PERMUTATION_LIMIT: u64 = 2_000_000;
 
-/// A point estimate and its percentile bootstrap interval.
+/// How an interval was computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// One value: the point itself, no interval (`[n=1]`).
+    Single,
+    /// Every value the same (in both arms, for a difference): the point; there is no spread
+    /// for a t interval to scale, and the report says so instead of printing a width of 0.
+    NoSpread,
+    /// Student's t with `df` = n − 1 degrees of freedom.
+    StudentT { df: f64 },
+    /// Welch's t with Welch–Satterthwaite degrees of freedom `df`.
+    Welch { df: f64 },
+    /// Percentile bootstrap over seeds ([`RESAMPLES`] resamples, seed [`SEED`]).
+    Bootstrap,
+}
+
+/// A point estimate and its 95 % interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
     pub estimate: f64,
@@ -20,6 +58,7 @@ pub struct Interval {
     pub hi: f64,
     /// Seeds behind it (the smaller arm's for a difference).
     pub n: usize,
+    pub method: Method,
 }
 
 impl Interval {
@@ -31,10 +70,297 @@ impl Interval {
     pub fn below_zero(&self) -> bool {
         self.hi < 0.0
     }
+    /// Whether it has a width to print (not one seed, not all seeds equal).
+    pub fn has_width(&self) -> bool {
+        !matches!(self.method, Method::Single | Method::NoSpread)
+    }
+    fn point(estimate: f64, n: usize, method: Method) -> Interval {
+        Interval {
+            estimate,
+            lo: estimate,
+            hi: estimate,
+            n,
+            method,
+        }
+    }
 }
 
 fn mean(xs: &[f64]) -> f64 {
     xs.iter().sum::<f64>() / xs.len() as f64
+}
+
+/// The sample variance (n − 1 in the denominator); 0 for fewer than 2 values.
+fn variance(xs: &[f64]) -> f64 {
+    if xs.len() < 2 {
+        return 0.0;
+    }
+    let m = mean(xs);
+    xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (xs.len() - 1) as f64
+}
+
+/// All values equal (to rounding): no spread.
+fn no_spread(xs: &[f64]) -> bool {
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    hi - lo <= 1e-12 * hi.abs().max(lo.abs()).max(1.0)
+}
+
+fn student(df: f64) -> StudentsT {
+    StudentsT::new(0.0, 1.0, df).expect("positive, finite degrees of freedom")
+}
+
+/// The `p`-quantile of Student's t with `df` (> 0, not necessarily whole) degrees of
+/// freedom.
+pub fn t_quantile(p: f64, df: f64) -> f64 {
+    student(df).inverse_cdf(p)
+}
+
+/// The two-sided p-value of `t` under Student's t with `df` degrees of freedom.
+pub fn t_p_value(t: f64, df: f64) -> f64 {
+    (2.0 * student(df).sf(t.abs())).clamp(0.0, 1.0)
+}
+
+/// The quantile of the two-sided 95 % interval with `df` degrees of freedom.
+fn t_crit(df: f64) -> f64 {
+    t_quantile(1.0 - ALPHA / 2.0, df)
+}
+
+/// The range a figure cannot leave (a fraction: 0 to 1; a difference of two: −1 to 1).
+/// An interval is clipped to it: clipping removes only impossible values, so coverage is
+/// unchanged.
+pub type Bounds = Option<(f64, f64)>;
+/// [`Bounds`] of a fraction.
+pub const FRACTION: Bounds = Some((0.0, 1.0));
+/// [`Bounds`] of a difference of two fractions.
+pub const FRACTION_DIFFERENCE: Bounds = Some((-1.0, 1.0));
+
+fn clip(mut ci: Interval, bounds: Bounds) -> Interval {
+    if let Some((lo, hi)) = bounds {
+        ci.lo = ci.lo.clamp(lo, hi);
+        ci.hi = ci.hi.clamp(lo, hi);
+    }
+    ci
+}
+
+/// The mean of `xs` with its 95 % Student's t interval (n − 1 degrees of freedom), clipped
+/// to `bounds`; `None` without values. One value: the point ([`Method::Single`]); all
+/// values equal: the point ([`Method::NoSpread`]).
+pub fn mean_interval(xs: &[f64], bounds: Bounds) -> Option<Interval> {
+    let n = xs.len();
+    if n == 0 {
+        return None;
+    }
+    let m = mean(xs);
+    if n == 1 {
+        return Some(Interval::point(m, 1, Method::Single));
+    }
+    if no_spread(xs) {
+        return Some(Interval::point(m, n, Method::NoSpread));
+    }
+    let df = (n - 1) as f64;
+    let half = t_crit(df) * (variance(xs) / n as f64).sqrt();
+    Some(clip(
+        Interval {
+            estimate: m,
+            lo: m - half,
+            hi: m + half,
+            n,
+            method: Method::StudentT { df },
+        },
+        bounds,
+    ))
+}
+
+/// A difference of two arms' means with its interval and two-sided p-value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanDifference {
+    /// mean(a) − mean(b); [`Method::Welch`], or [`Method::NoSpread`] when neither arm has
+    /// any spread, or [`Method::Single`] when an arm has one seed.
+    pub ci: Interval,
+    /// Welch's t test; the exact permutation test for [`Method::NoSpread`]; `None` with
+    /// one seed in an arm (or a permutation test too large to enumerate).
+    pub p: Option<f64>,
+}
+
+/// mean(a) − mean(b) with its 95 % Welch interval (Welch–Satterthwaite degrees of freedom)
+/// and Welch's t test, clipped to `bounds`; `None` when an arm has no values.
+///
+/// Degenerate cases, each a stated rule: an arm with one seed gives the point and no test;
+/// no spread in either arm gives the point and the exact permutation test over seed labels
+/// (which needs no variance: `1.0, 1.0, 1.0` against `0.0, 0.0, 0.0` has p = 0.1, the
+/// smallest any test of 3 against 3 seeds' labels can give).
+pub fn welch(a: &[f64], b: &[f64], bounds: Bounds) -> Option<MeanDifference> {
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    let d = mean(a) - mean(b);
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return Some(MeanDifference {
+            ci: Interval::point(d, n, Method::Single),
+            p: None,
+        });
+    }
+    if no_spread(a) && no_spread(b) {
+        return Some(MeanDifference {
+            ci: Interval::point(d, n, Method::NoSpread),
+            p: permutation_p(a, b),
+        });
+    }
+    let (va, vb) = (
+        variance(a) / a.len() as f64,
+        variance(b) / b.len() as f64,
+    );
+    let se = (va + vb).sqrt();
+    let df = (va + vb).powi(2)
+        / (va * va / (a.len() - 1) as f64 + vb * vb / (b.len() - 1) as f64);
+    let half = t_crit(df) * se;
+    Some(MeanDifference {
+        ci: clip(
+            Interval {
+                estimate: d,
+                lo: d - half,
+                hi: d + half,
+                n,
+                method: Method::Welch { df },
+            },
+            bounds,
+        ),
+        p: Some(t_p_value(d / se, df)),
+    })
+}
+
+/// The exact two-sided permutation test of mean(a) = mean(b) over seed labels: the fraction
+/// of the C(na + nb, na) ways to label the pooled seeds whose |difference of means| is at
+/// least the observed one. `None` when an arm is empty or there are more than
+/// [`PERMUTATION_LIMIT`] labellings.
+pub fn permutation_p(a: &[f64], b: &[f64]) -> Option<f64> {
+    let (na, n) = (a.len(), a.len() + b.len());
+    if a.is_empty() || b.is_empty() || n > 63 || binomial(n, na)? > PERMUTATION_LIMIT {
+        return None;
+    }
+    let pooled: Vec<f64> = a.iter().chain(b).copied().collect();
+    let total: f64 = pooled.iter().sum();
+    let stat = |sum_a: f64| (sum_a / na as f64 - (total - sum_a) / (n - na) as f64).abs();
+    let observed = stat(a.iter().sum());
+    let tolerance = 1e-9 * observed.max(1.0);
+    let (mut extreme, mut all) = (0u64, 0u64);
+    // Every na-subset of n as a bit mask, in increasing order (Gosper's hack).
+    let mut mask: u64 = (1u64 << na) - 1;
+    while mask < 1u64 << n {
+        let sum_a: f64 = (0..n)
+            .filter(|i| mask >> i & 1 == 1)
+            .map(|i| pooled[i])
+            .sum();
+        all += 1;
+        if stat(sum_a) >= observed - tolerance {
+            extreme += 1;
+        }
+        let c = mask & mask.wrapping_neg();
+        let r = mask + c;
+        mask = (((r ^ mask) >> 2) / c) | r;
+    }
+    Some(extreme as f64 / all as f64)
+}
+
+/// C(n, k), `None` past u64.
+fn binomial(n: usize, k: usize) -> Option<u64> {
+    let k = k.min(n - k) as u64;
+    let mut c: u64 = 1;
+    for i in 0..k {
+        c = c.checked_mul(n as u64 - i)? / (i + 1);
+    }
+    Some(c)
+}
+
+/// What two arms' seeds can resolve: the minimum detectable effect.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Power {
+    /// The smallest true difference of means that a two-sided test at α = 0.05 detects with
+    /// 80 % power, at the pooled spread: (t(0.975, df) + t(0.8, df)) · sd · √(1/na + 1/nb).
+    pub mde: f64,
+    /// The pooled standard deviation.
+    pub sd: f64,
+    /// na + nb − 2.
+    pub df: f64,
+    pub n_a: usize,
+    pub n_b: usize,
+}
+
+/// The minimum detectable effect of `a` against `b` at the spread they show; `None` with
+/// fewer than 2 seeds in an arm. A pooled spread of 0 gives 0 (the report prints "n/a").
+pub fn power(a: &[f64], b: &[f64]) -> Option<Power> {
+    let (na, nb) = (a.len(), b.len());
+    if na < 2 || nb < 2 {
+        return None;
+    }
+    let df = (na + nb - 2) as f64;
+    let sd = (((na - 1) as f64 * variance(a) + (nb - 1) as f64 * variance(b)) / df).sqrt();
+    let factor = t_crit(df) + t_quantile(POWER, df);
+    Some(Power {
+        mde: factor * sd * (1.0 / na as f64 + 1.0 / nb as f64).sqrt(),
+        sd,
+        df,
+        n_a: na,
+        n_b: nb,
+    })
+}
+
+/// Holm's step-down adjusted p-values, in the order given: the i-th smallest p times
+/// (m − i + 1), made monotone and capped at 1. A test "survives Holm" at 5 % when its
+/// adjusted p is below 0.05; then the chance of any false verdict among the m is at most 5 %.
+pub fn holm(ps: &[f64]) -> Vec<f64> {
+    let m = ps.len();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&i, &j| ps[i].total_cmp(&ps[j]));
+    let mut out = vec![0.0; m];
+    let mut running: f64 = 0.0;
+    for (rank, &i) in order.iter().enumerate() {
+        running = running.max(((m - rank) as f64 * ps[i]).min(1.0));
+        out[i] = running;
+    }
+    out
+}
+
+/// The interquartile mean (rliable's IQM: `scipy.stats.trim_mean(x, 0.25)`): the mean after
+/// ⌊n/4⌋ values are cut from each end; `None` without values. Below 4 values it is the mean.
+pub fn iqm(xs: &[f64]) -> Option<f64> {
+    if xs.is_empty() {
+        return None;
+    }
+    let mut s = xs.to_vec();
+    s.sort_by(f64::total_cmp);
+    let cut = s.len() / 4;
+    Some(mean(&s[cut..s.len() - cut]))
+}
+
+/// The IQM with its 95 % percentile bootstrap interval (seeds resampled, as rliable does;
+/// the IQM has no t form). Below [`IQM_MIN_SEEDS`] seeds the point alone, as
+/// [`Method::Single`] (no interval): a percentile bootstrap over so few seeds is too
+/// narrow to print.
+pub fn iqm_interval(xs: &[f64]) -> Option<Interval> {
+    let estimate = iqm(xs)?;
+    let n = xs.len();
+    if n < IQM_MIN_SEEDS {
+        return Some(Interval::point(estimate, n, Method::Single));
+    }
+    if no_spread(xs) {
+        return Some(Interval::point(estimate, n, Method::NoSpread));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let mut buf = vec![0.0; n];
+    let stats = (0..RESAMPLES)
+        .map(|_| {
+            for v in buf.iter_mut() {
+                *v = xs[rng.random_range(0..n)];
+            }
+            iqm(&buf).expect("not empty")
+        })
+        .collect();
+    Some(percentile(estimate, stats, n))
 }
 
 /// The `q`-quantile of sorted values (linear interpolation between order statistics).
@@ -53,19 +379,26 @@ fn resample_mean(xs: &[f64], rng: &mut ChaCha8Rng) -> f64 {
     (0..n).map(|_| xs[rng.random_range(0..n)]).sum::<f64>() / n as f64
 }
 
-fn interval(estimate: f64, mut stats: Vec<f64>, n: usize) -> Interval {
+fn percentile(estimate: f64, mut stats: Vec<f64>, n: usize) -> Interval {
     stats.sort_by(f64::total_cmp);
-    let tail = (1.0 - LEVEL) / 2.0;
+    let tail = ALPHA / 2.0;
     Interval {
         estimate,
         lo: quantile(&stats, tail),
         hi: quantile(&stats, 1.0 - tail),
         n,
+        method: if n == 1 {
+            Method::Single
+        } else {
+            Method::Bootstrap
+        },
     }
 }
 
 /// The mean of `xs` with its 95 % percentile bootstrap interval over `resamples` resamples;
-/// `None` without values. One value gives the point itself.
+/// `None` without values. One value gives the point itself. At 3-5 seeds this interval is
+/// too narrow (it covers a normal mean about 79 % of the time at 3 seeds): the report uses
+/// [`mean_interval`]; `kcacc rules fit` still uses this one.
 pub fn bootstrap_mean_with(xs: &[f64], resamples: usize, seed: u64) -> Option<Interval> {
     if xs.is_empty() {
         return None;
@@ -74,7 +407,7 @@ pub fn bootstrap_mean_with(xs: &[f64], resamples: usize, seed: u64) -> Option<In
     let stats = (0..resamples.max(1))
         .map(|_| resample_mean(xs, &mut rng))
         .collect();
-    Some(interval(mean(xs), stats, xs.len()))
+    Some(percentile(mean(xs), stats, xs.len()))
 }
 
 /// [`bootstrap_mean_with`] with the report's resamples and seed.
@@ -106,10 +439,11 @@ fn bootstrap_two(
     if stats.is_empty() {
         return None;
     }
-    Some(interval(estimate, stats, a.len().min(b.len())))
+    Some(percentile(estimate, stats, a.len().min(b.len())))
 }
 
-/// mean(a) − mean(b) with its 95 % bootstrap interval.
+/// mean(a) − mean(b) with its 95 % bootstrap interval (see [`bootstrap_mean_with`]; the
+/// report uses [`welch`]).
 pub fn bootstrap_diff_with(a: &[f64], b: &[f64], resamples: usize, seed: u64) -> Option<Interval> {
     bootstrap_two(a, b, resamples, seed, |ma, mb| Some(ma - mb))
 }
@@ -127,19 +461,19 @@ pub fn bootstrap_relative_diff(a: &[f64], b: &[f64]) -> Option<Interval> {
     })
 }
 
-/// What a difference's interval says about a claimed direction.
+/// What a difference says about a claimed direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
-    /// The interval excludes 0 in the claimed direction.
+    /// The interval (the test) excludes 0 in the claimed direction.
     Supported,
-    /// The interval excludes 0 in the other direction.
+    /// The interval (the test) excludes 0 in the other direction.
     Contradicted,
     Inconclusive,
 }
 
 impl Verdict {
     /// The verdict of `d` (this arm − the baseline) on the claim "this arm is higher"
-    /// (`higher_is_better`) or "lower".
+    /// (`higher_is_better`) or "lower": by its interval.
     pub fn of(d: &Interval, higher_is_better: bool) -> Verdict {
         let (better, worse) = if higher_is_better {
             (d.above_zero(), d.below_zero())
@@ -152,6 +486,32 @@ impl Verdict {
             Verdict::Contradicted
         } else {
             Verdict::Inconclusive
+        }
+    }
+
+    /// The verdict of a test with p-value `p` whose effect (this arm − the baseline, or
+    /// "this arm sooner") has the sign of `effect`: supported or contradicted when p is
+    /// below [`ALPHA`].
+    pub fn of_test(p: Option<f64>, effect: f64, higher_is_better: bool) -> Verdict {
+        match p {
+            Some(p) if p < ALPHA && effect != 0.0 => {
+                if (effect > 0.0) == higher_is_better {
+                    Verdict::Supported
+                } else {
+                    Verdict::Contradicted
+                }
+            }
+            _ => Verdict::Inconclusive,
+        }
+    }
+
+    /// The verdict of a [`welch`] difference: by its Welch interval; by the permutation
+    /// test when neither arm has any spread; inconclusive with one seed in an arm.
+    pub fn of_difference(d: &MeanDifference, higher_is_better: bool) -> Verdict {
+        match d.ci.method {
+            Method::Single => Verdict::Inconclusive,
+            Method::NoSpread => Verdict::of_test(d.p, d.ci.estimate, higher_is_better),
+            _ => Verdict::of(&d.ci, higher_is_better),
         }
     }
 
@@ -168,27 +528,160 @@ impl Verdict {
 mod tests {
     use super::*;
 
-    #[test]
-    fn identical_values_give_a_point() {
-        let ci = bootstrap_mean(&[0.7; 5]).unwrap();
-        assert_eq!((ci.estimate, ci.lo, ci.hi, ci.n), (0.7, 0.7, 0.7, 5));
-        let one = bootstrap_mean(&[0.8]).unwrap();
-        assert_eq!((one.lo, one.hi), (0.8, 0.8));
-        assert!(bootstrap_mean(&[]).is_none());
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol
     }
 
     #[test]
-    fn the_interval_holds_the_mean_and_stays_within_the_data() {
-        let xs = [0.1, 0.4, 0.5, 0.9, 0.3, 0.6];
-        let ci = bootstrap_mean(&xs).unwrap();
-        assert!((ci.estimate - 0.4666666666666667).abs() < 1e-12);
+    fn t_quantiles_match_the_tables() {
+        // Two-sided 95 % and one-sided 80 % points (any statistics table, or R's qt).
+        for (df, q975, q80) in [
+            (1.0, 12.706_204_7, 1.376_381_9),
+            (2.0, 4.302_652_7, 1.060_660_2),
+            (3.0, 3.182_446_3, 0.978_472_3),
+            (4.0, 2.776_445_1, 0.940_965_4),
+            (5.0, 2.570_581_8, 0.919_543_8),
+            (8.0, 2.306_004_1, 0.888_889_5),
+            (10.0, 2.228_138_9, 0.879_057_8),
+            (30.0, 2.042_272_5, 0.853_767_3),
+        ] {
+            assert!(close(t_quantile(0.975, df), q975, 1e-6), "df {df}");
+            assert!(close(t_quantile(0.8, df), q80, 1e-6), "df {df}");
+            assert!(close(t_quantile(0.025, df), -q975, 1e-6), "df {df}");
+        }
+        // Fractional degrees of freedom (Welch): between the neighbours; qt(0.975, 2.5).
+        assert!(close(t_quantile(0.975, 2.5), 3.574_654_8, 1e-6));
+        assert!(close(t_p_value(2.776_445_1, 4.0), 0.05, 1e-7));
+        assert!(close(t_p_value(-12.706_204_7, 1.0), 0.05, 1e-7));
+    }
+
+    #[test]
+    fn a_mean_gets_a_t_interval_and_degenerate_cases_a_stated_point() {
+        let ci = mean_interval(&[0.1, 0.4, 0.5, 0.9, 0.3, 0.6], None).unwrap();
+        // mean 0.4667, sd 0.2733, se 0.1116, t(0.975, 5) = 2.5706.
+        assert!(close(ci.estimate, 0.466_666_7, 1e-6));
+        assert!(close(ci.hi - ci.estimate, 2.570_581_8 * 0.111_555_4, 1e-5), "{ci:?}");
+        assert_eq!(ci.method, Method::StudentT { df: 5.0 });
+        // Clipped to a fraction's range.
+        let wide = mean_interval(&[0.0, 1.0, 1.0], FRACTION).unwrap();
+        assert_eq!(wide.hi, 1.0);
+        assert!(wide.lo == 0.0 && wide.has_width());
+        let same = mean_interval(&[0.7; 5], FRACTION).unwrap();
+        assert_eq!((same.lo, same.hi, same.method), (0.7, 0.7, Method::NoSpread));
+        assert!(!same.has_width());
+        let one = mean_interval(&[0.8], None).unwrap();
+        assert_eq!((one.lo, one.hi, one.n, one.method), (0.8, 0.8, 1, Method::Single));
+        assert!(mean_interval(&[], None).is_none());
+    }
+
+    #[test]
+    fn welch_matches_a_worked_example() {
+        // scipy.stats.ttest_ind(a, b, equal_var=False): t = 15.648, df = 5.5846,
+        // 95 % CI [0.70414, 0.97086], p = 7.95e-6.
+        let a = [0.9, 0.95, 0.85, 1.0];
+        let b = [0.1, 0.0, 0.2, 0.05];
+        let d = welch(&a, &b, None).unwrap();
+        let Method::Welch { df } = d.ci.method else {
+            panic!("{d:?}")
+        };
+        assert!(close(df, 5.584_615, 1e-5), "{df}");
+        assert!(close(d.ci.estimate, 0.8375, 1e-12));
+        assert!(close(d.ci.lo, 0.704_139, 1e-5) && close(d.ci.hi, 0.970_861, 1e-5), "{d:?}");
+        assert!(close(d.p.unwrap(), 7.954_6e-6, 1e-9), "{d:?}");
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Supported);
+        assert_eq!(Verdict::of_difference(&d, false), Verdict::Contradicted);
+        let r = welch(&b, &a, None).unwrap();
+        assert_eq!(Verdict::of_difference(&r, true), Verdict::Contradicted);
+        // Overlapping arms.
+        let o = welch(&[0.2, 0.8, 0.5, 0.4], &[0.3, 0.7, 0.6, 0.2], None).unwrap();
+        assert!(o.ci.lo < 0.0 && o.ci.hi > 0.0 && o.p.unwrap() > 0.5, "{o:?}");
+        assert_eq!(Verdict::of_difference(&o, true), Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn one_arm_without_spread_leaves_the_other_arms_degrees_of_freedom() {
+        let d = welch(&[1.0, 1.0, 1.0], &[0.0, 0.0, 0.3], FRACTION_DIFFERENCE).unwrap();
+        assert_eq!(d.ci.method, Method::Welch { df: 2.0 });
+        // se = 0.1732 / √3 = 0.1; 0.9 ± 4.3027 · 0.1, the top clipped at 1.
+        assert!(close(d.ci.lo, 0.9 - 0.430_265_3, 1e-6) && d.ci.hi == 1.0, "{d:?}");
+    }
+
+    #[test]
+    fn no_spread_in_either_arm_is_decided_by_the_permutation_test() {
+        // 3 against 3: 2 of the 20 labellings are as extreme, p = 0.1, inconclusive.
+        let d = welch(&[1.0; 3], &[0.0; 3], FRACTION_DIFFERENCE).unwrap();
+        assert_eq!((d.ci.method, d.ci.lo, d.ci.hi), (Method::NoSpread, 1.0, 1.0));
+        assert!(close(d.p.unwrap(), 0.1, 1e-12));
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Inconclusive);
+        // 4 against 4: 2 of 70, p = 0.029, supported.
+        let d = welch(&[1.0; 4], &[0.0; 4], FRACTION_DIFFERENCE).unwrap();
+        assert!(close(d.p.unwrap(), 2.0 / 70.0, 1e-12));
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Supported);
+        // Equal arms: p = 1, nothing to say.
+        let d = welch(&[0.5; 3], &[0.5; 4], None).unwrap();
+        assert_eq!((d.ci.estimate, d.p), (0.0, Some(1.0)));
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Inconclusive);
+        // One seed: no test.
+        let d = welch(&[1.0], &[0.0, 0.1], None).unwrap();
+        assert_eq!((d.ci.method, d.p), (Method::Single, None));
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Inconclusive);
+        assert!(welch(&[], &[1.0], None).is_none());
+    }
+
+    #[test]
+    fn the_permutation_test_counts_labellings() {
+        // 1, 2 against 3, 4: |d| = 2; of the 6 labellings, {1,2} and {3,4} are as extreme.
+        assert!(close(permutation_p(&[1.0, 2.0], &[3.0, 4.0]).unwrap(), 2.0 / 6.0, 1e-12));
+        // 1, 4 against 2, 3: |d| = 0, every labelling is as extreme.
+        assert_eq!(permutation_p(&[1.0, 4.0], &[2.0, 3.0]), Some(1.0));
+        assert_eq!(binomial(10, 5), Some(252));
+        let big: Vec<f64> = (0..20).map(f64::from).collect();
+        assert!(permutation_p(&big, &big).is_none(), "C(40, 20) labellings");
+    }
+
+    #[test]
+    fn the_minimum_detectable_effect() {
+        // 5 against 5 seeds, pooled sd 0.1: (t(0.975, 8) + t(0.8, 8)) · 0.1 · √0.4.
+        let a = [0.3, 0.4, 0.5, 0.4, 0.4];
+        let b = [0.2, 0.3, 0.4, 0.3, 0.3];
+        let p = power(&a, &b).unwrap();
+        let sd = (0.02f64 / 4.0).sqrt();
+        assert!(close(p.sd, sd, 1e-12), "{p:?}");
+        let expect = (2.306_004_1 + 0.888_889_5) * sd * 0.4f64.sqrt();
+        assert!(close(p.mde, expect, 1e-6), "{p:?}");
+        assert_eq!(p.df, 8.0);
+        assert!(power(&[0.1], &b).is_none());
+        assert_eq!(power(&[0.5; 3], &[0.5; 3]).unwrap().mde, 0.0);
+    }
+
+    #[test]
+    fn holm_adjusts_step_down() {
+        let adj = holm(&[0.01, 0.04, 0.03, 0.5]);
+        // Sorted 0.01, 0.03, 0.04, 0.5 times 4, 3, 2, 1 = 0.04, 0.09, 0.08 → 0.09, 0.5.
+        let expect = [0.04, 0.09, 0.09, 0.5];
+        for (x, e) in adj.iter().zip(expect) {
+            assert!(close(*x, e, 1e-12), "{adj:?}");
+        }
+        assert_eq!(holm(&[0.6, 0.9]), vec![1.0, 1.0]);
+        assert!(holm(&[]).is_empty());
+    }
+
+    #[test]
+    fn the_interquartile_mean() {
+        assert_eq!(iqm(&[1.0, 2.0, 3.0]), Some(2.0));
+        // 8 values: 2 cut from each end.
+        assert_eq!(iqm(&[9.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 100.0]), Some(3.0));
+        assert!(iqm(&[]).is_none());
+        let few = iqm_interval(&[0.1, 0.5, 0.9]).unwrap();
+        assert!(!few.has_width() && few.n == 3);
+        let xs: Vec<f64> = (0..12).map(|i| f64::from(i) / 11.0).collect();
+        let ci = iqm_interval(&xs).unwrap();
+        assert_eq!(ci.method, Method::Bootstrap);
         assert!(ci.lo < ci.estimate && ci.estimate < ci.hi, "{ci:?}");
-        assert!(ci.lo >= 0.1 && ci.hi <= 0.9, "{ci:?}");
-        assert!(ci.hi - ci.lo > 0.1, "not degenerate: {ci:?}");
     }
 
     #[test]
-    fn it_is_deterministic_and_depends_on_the_seed() {
+    fn the_bootstrap_is_deterministic_and_depends_on_the_seed() {
         let xs: Vec<f64> = (0..12u32)
             .map(|i| f64::from((i * 7919) % 97) / 97.0 + f64::from(i) * 1e-3)
             .collect();
@@ -198,51 +691,10 @@ mod tests {
         let other = bootstrap_mean_with(&xs, RESAMPLES, SEED + 1).unwrap();
         assert_ne!(bootstrap_mean(&xs).unwrap(), other);
         assert_eq!(bootstrap_mean(&xs).unwrap().estimate, other.estimate);
-    }
-
-    #[test]
-    fn widths_shrink_with_more_seeds() {
-        let pattern = [0.2, 0.8, 0.5, 0.3, 0.7];
-        let width = |copies: usize| {
-            let xs: Vec<f64> = pattern.iter().copied().cycle().take(5 * copies).collect();
-            let ci = bootstrap_mean(&xs).unwrap();
-            ci.hi - ci.lo
-        };
-        let (w5, w20, w80) = (width(1), width(4), width(16));
-        assert!(w5 > w20 && w20 > w80, "{w5} {w20} {w80}");
-        // Roughly 1/√n: four times the seeds, about half the width.
-        assert!((w5 / w20 - 2.0).abs() < 0.4, "{w5} {w20}");
-    }
-
-    #[test]
-    fn clearly_separated_arms_exclude_zero() {
-        let a = [0.9, 0.95, 0.85, 1.0];
-        let b = [0.1, 0.0, 0.2, 0.05];
-        let d = bootstrap_diff(&a, &b).unwrap();
-        assert!((d.estimate - 0.8375).abs() < 1e-12);
-        assert!(d.lo > 0.5 && d.hi < 1.0, "{d:?}");
-        assert_eq!(Verdict::of(&d, true), Verdict::Supported);
-        assert_eq!(Verdict::of(&d, false), Verdict::Contradicted);
-        let r = bootstrap_diff(&b, &a).unwrap();
-        assert!(r.hi < -0.5, "{r:?}");
-        assert_eq!(Verdict::of(&r, true), Verdict::Contradicted);
-    }
-
-    #[test]
-    fn overlapping_arms_are_inconclusive() {
-        let a = [0.2, 0.8, 0.5, 0.4];
-        let b = [0.3, 0.7, 0.6, 0.2];
-        let d = bootstrap_diff(&a, &b).unwrap();
-        assert!(d.lo < 0.0 && d.hi > 0.0, "{d:?}");
-        assert_eq!(Verdict::of(&d, true), Verdict::Inconclusive);
-        assert_eq!(Verdict::of(&d, false), Verdict::Inconclusive);
-    }
-
-    #[test]
-    fn relative_differences() {
+        let one = bootstrap_mean(&[0.8]).unwrap();
+        assert_eq!((one.lo, one.hi, one.method), (0.8, 0.8, Method::Single));
         let d = bootstrap_relative_diff(&[60.0, 60.0], &[100.0, 100.0]).unwrap();
-        assert!((d.estimate + 0.4).abs() < 1e-12 && d.lo == d.estimate && d.hi == d.estimate);
-        assert_eq!(Verdict::of(&d, false), Verdict::Supported);
+        assert!(close(d.estimate, -0.4, 1e-12) && d.lo == d.estimate && d.hi == d.estimate);
         assert!(bootstrap_relative_diff(&[1.0], &[0.0]).is_none());
     }
 

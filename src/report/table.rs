@@ -1,11 +1,12 @@
-//! Markdown tables: one summary row per curriculum, the comparison over seeds (bootstrap
-//! intervals) and the claims against the baseline, then one table per curriculum with a row
-//! per seed.
+//! Markdown tables: one summary row per curriculum, the comparison over seeds (Student's t
+//! intervals, Kaplan–Meier medians) and the claims against the baseline (Welch's t,
+//! log-rank, Holm, power), then one table per curriculum with a row per seed. Each table
+//! says which method gives each figure (docs/running.md, "Statistics").
 
-use super::compare::{ArmStats, Claim};
+use super::compare::{self, ArmStats, Claim};
 use super::learnability::{Censored, Learnability, RECENT_EVALS};
 use super::read::RunData;
-use super::stats::{self, Interval};
+use super::stats::{self, Interval, Method};
 use super::summary::{CurriculumSummary, MeanStd};
 use crate::text::duration;
 use std::fmt::Write;
@@ -62,11 +63,16 @@ fn total(s: &CurriculumSummary) -> String {
     }
 }
 
-/// `0.80 [0.70, 0.90]`; one seed: `0.80 [n=1]`.
+/// `0.80 [0.70, 0.90]`; one seed: `0.80 [n=1]`; every seed the same: `0.80 [no spread]`;
+/// an IQM below [`stats::IQM_MIN_SEEDS`] seeds: the point alone.
 fn interval(ci: &Option<Interval>, decimals: usize, bound: &str) -> String {
     match ci {
         None => "—".into(),
         Some(c) if c.n == 1 => format!("{bound}{:.*} [n=1]", decimals, c.estimate),
+        Some(c) if c.method == Method::NoSpread => {
+            format!("{bound}{:.*} [no spread]", decimals, c.estimate)
+        }
+        Some(c) if c.method == Method::Single => format!("{bound}{:.*}", decimals, c.estimate),
         Some(c) => format!(
             "{bound}{:.*} [{bound}{:.*}, {bound}{:.*}]",
             decimals, c.estimate, decimals, c.lo, decimals, c.hi
@@ -78,41 +84,64 @@ fn comparison(md: &mut String, arms: &[ArmStats], first: &CurriculumSummary) {
     let _ = writeln!(md, "\n## Comparison over seeds\n");
     let _ = writeln!(
         md,
-        "Means over seeds with 95 % bootstrap confidence intervals (seeds resampled with \
-         replacement, {},{:03} resamples, percentile interval, fixed generator seed; one seed: the \
-         point itself, `[n=1]`). \"Final success\": each seed's mean success over its last {w} \
-         target-stage episodes. \"AUC\": each seed's mean success over all its target-stage \
-         episodes (the area under the success curve, normalised to [0, 1]). \"Total episodes \
-         to threshold\": episodes over all stages, pre-training included, until the fraction \
-         of the last {w} target-stage episodes solved (success above {}) first reaches {}; a \
-         seed that never reaches it is censored and counts as the episodes it ran, so an \
-         interval marked ≥ is a lower bound.\n",
-        stats::RESAMPLES / 1000,
-        stats::RESAMPLES % 1000,
+        "Means over seeds with 95 % Student's t intervals (n − 1 degrees of freedom; clipped to \
+         [0, 1] when every seed's value lies in it; one seed: the point itself, `[n=1]`; every \
+         seed the same: `[no spread]`, there being no spread for t to scale). \"Final \
+         success\": each seed's mean success over its last {w} target-stage episodes. \"AUC\": \
+         each seed's mean success over all its target-stage episodes (the area under the \
+         success curve, normalised to [0, 1]). \"Total episodes to threshold\": episodes over \
+         all stages, pre-training included, until the fraction of the last {w} target-stage \
+         episodes solved (success above {}) first reaches {}; a seed that never reaches it is \
+         censored at the episodes it ran, and the figure is the Kaplan–Meier median with its \
+         95 % Brookmeyer–Crowley interval (log(−log) Greenwood band); `≥N` where the median or \
+         an end of its interval lies beyond the longest run N. At fewer than 6 seeds no \
+         interval of a median reaches 95 % (the widest, min to max, covers it with probability \
+         1 − 2^(1−n): 75 % at 3 seeds, 94 % at 5).{}\n",
         first.solved_above,
         first.threshold,
+        if arms.iter().any(|a| a.seeds >= 4) {
+            format!(
+                " \"IQM\": the interquartile mean (rliable's: the mean of the middle half of the \
+                 seeds), with a 95 % percentile bootstrap interval ({},{:03} resamples, fixed \
+                 generator seed; the IQM has no t form) from {} seeds, the point alone below.",
+                stats::RESAMPLES / 1000,
+                stats::RESAMPLES % 1000,
+                stats::IQM_MIN_SEEDS
+            )
+        } else {
+            String::new()
+        },
         w = first.window,
     );
+    let iqm = arms.iter().any(|a| a.seeds >= 4);
     let _ = writeln!(
         md,
-        "| curriculum | seeds | final success [95 % CI] | AUC [95 % CI] | reached the threshold \
-         (fraction solved over {} episodes ≥ {}) | total episodes to threshold, seeds that \
-         reached it | total episodes to threshold [95 % CI], censored as ≥ |",
-        first.window, first.threshold
+        "| curriculum | seeds | final success [95 % CI, t] |{} AUC [95 % CI, t] | reached the \
+         threshold (fraction solved over {} episodes ≥ {}) | total episodes to threshold, seeds \
+         that reached it (mean ± std) | total episodes to threshold, Kaplan–Meier median [95 % \
+         CI] |",
+        if iqm { " final success IQM |" } else { "" },
+        first.window,
+        first.threshold
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|{}---|---|---|---|", if iqm { "---|" } else { "" });
     for a in arms {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} of {} seeds | {} | {} |",
+            "| {} | {} | {} |{} {} | {} of {} seeds | {} | {} |",
             a.label,
             a.seeds,
             interval(&a.final_success, 2, ""),
+            if iqm {
+                format!(" {} |", interval(&a.final_iqm, 2, ""))
+            } else {
+                String::new()
+            },
             interval(&a.auc, 2, ""),
             a.reached,
             a.seeds,
             episodes(&a.total_reached),
-            interval(&a.total, 0, if a.censored { "≥" } else { "" })
+            compare::km_text(&a.total_km)
         );
     }
 }
@@ -122,20 +151,35 @@ fn claims(md: &mut String, claims: &[Claim]) {
         return;
     }
     let _ = writeln!(md, "\n## Claims\n");
+    let m = compare::family(claims);
     let _ = writeln!(
         md,
-        "Each arm against the baseline `{}`: the difference of the means (this arm − the \
-         baseline; episodes relative to the baseline's) with its 95 % bootstrap interval, each \
-         arm's seeds resampled independently. Supported: the interval excludes 0 in the \
-         claimed direction (higher success and AUC, fewer episodes); contradicted: it \
-         excludes 0 the other way; otherwise (or with fewer than 2 seeds in an arm) \
-         inconclusive. Censored seeds are lower bounds: fewer episodes is supported only when \
-         every seed of the arm reached the threshold, contradicted only when every seed of the \
-         baseline did.\n",
-        claims[0].baseline
+        "Each arm against the baseline `{}`. Final success and AUC: the difference of the means \
+         (this arm − the baseline) with its 95 % Welch interval (Welch–Satterthwaite degrees of \
+         freedom, `df`; clipped to [−1, 1] for values in [0, 1]) and Welch's t test; when \
+         neither arm has any spread, the exact permutation test over seed labels instead (no \
+         interval). Censored figures (total episodes to threshold; target-stage steps to the \
+         first solved evaluation, when both arms have evaluations): each arm's Kaplan–Meier \
+         median, and the log-rank test between the arms, its p-value exact over every labelling \
+         of the seeds up to {} labellings (about 8 seeds an arm), else from χ². Supported: the \
+         interval (the test) excludes no difference at 5 % in the claimed direction (higher \
+         success and AUC, the threshold or a solved evaluation sooner); contradicted: in the \
+         other direction; otherwise (or with fewer than 2 seeds in an arm) inconclusive. \
+         Multiple comparisons: these lines hold {m} tests; each verdict is at 5 % on its own, so \
+         if no arm differed, up to {:.0} % of such reports would show at least one verdict \
+         that is not inconclusive. `Holm` is each p-value after Holm's correction over the \
+         {m}: a verdict whose Holm p is below 0.05 holds with the family-wise rate kept at 5 \
+         %. The power line under each claim: the smallest difference of means its seeds \
+         resolve with 80 % power (two-sided α 0.05; (t(0.975, df) + t(0.8, df)) × pooled SD \
+         × √(1/na + 1/nb), df = na + nb − 2), and the hazard ratio the log-rank test's events \
+         resolve (Schoenfeld).\n",
+        claims[0].baseline,
+        super::survival::EXACT_LOG_RANK_LIMIT,
+        100.0 * (1.0 - (1.0 - stats::ALPHA).powi(m as i32)),
     );
     for c in claims {
         let _ = writeln!(md, "{}\n", c.line());
+        let _ = writeln!(md, "{}\n", c.power_line());
     }
 }
 
@@ -158,7 +202,7 @@ fn steps_name(b: u64) -> String {
     }
 }
 
-/// `2 of 3 seeds, mean 1200, median 1500`.
+/// `2 of 3 seeds, mean 1200, median 1500 [1200, ≥3000]`.
 fn censored(c: &Censored, evaluated: usize) -> String {
     if evaluated == 0 {
         return "— (no evaluations)".into();
@@ -169,7 +213,7 @@ fn censored(c: &Censored, evaluated: usize) -> String {
         c.reached,
         c.seeds,
         num(c.mean),
-        num(c.median)
+        compare::km_text(&c.km)
     )
 }
 
@@ -191,11 +235,13 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
         "On the target stage. Target-stage steps are environment steps of training counted from \
          the target stage's start (pre-training excluded); total steps include pre-training. \
          \"First solved eval\": the steps at the first evaluation episode of the target stage \
-         whose success is above {}; a seed without one is censored: `k of n seeds`, the mean \
-         over the k, and the median over all n with censored seeds as +∞ (— unless more than \
-         half reached it). \"Eval success @ B\": the fraction of the evaluation episodes solved \
+         whose success is above {}; a seed without one is censored at the steps it trained: `k \
+         of n seeds` (seeds with evaluations), the mean over the k, and the Kaplan–Meier median \
+         over all n with its 95 % Brookmeyer–Crowley interval (`≥N`: beyond the longest \
+         follow-up N). \"Eval success @ B\": the fraction of the evaluation episodes solved \
          in the last {RECENT_EVALS} evaluation rounds at or before B target-stage steps, mean \
-         over seeds with a 95 % bootstrap interval; a seed that trained fewer than B \
+         over seeds with a 95 % Student's t interval (clipped to [0, 1]; `[no spread]`: every \
+         seed the same); a seed that trained fewer than B \
          target-stage steps (or had no evaluation by then) is left out, and `(n=k)` says how \
          many seeds remain. Wall time: `elapsed_s` of the target stage (evaluations included), \
          mean over seeds; steps/s: the target stage's training episodes' `steps` summed over \
