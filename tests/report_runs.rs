@@ -1,7 +1,8 @@
 //! `report` over run directories written by the executor (with fakes): plots are written
 //! and decodable, the tables hold the paper's accounting, and odd inputs are clear errors.
 //! Over hand-written run directories with known success: the comparison between arms
-//! (bootstrap intervals, censoring, claim lines, `comparison.csv`).
+//! (t and Welch intervals, Kaplan–Meier medians and log-rank tests of censored figures, claim
+//! lines with Holm's correction and the power line, `comparison.csv`).
 
 mod cli_support;
 mod run_support;
@@ -337,6 +338,10 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
         (f.reached, f.seeds, f.mean, f.median),
         (2, 3, Some(90.0), Some(120.0))
     );
+    // Kaplan–Meier, seed 2 censored at the 120 target-stage steps it trained: the median's
+    // interval starts at the first event and ends beyond the follow-up.
+    let km = f.km.unwrap();
+    assert_eq!((km.lo, km.hi, km.follow_up), (Some(60.0), None, 120.0));
     let t = l.first_solved_total;
     assert_eq!((t.mean, t.median), (Some(114.0), Some(144.0)));
     // At 60: the rounds at 30 and 60 (2 of 4, 0, 0 solved). At 150: seed 2 trained only
@@ -353,6 +358,12 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     let at60 = l.at_budget[0].unwrap();
     assert!(
         (at60.estimate - 1.0 / 6.0).abs() < 1e-12 && at60.n == 3,
+        "{at60:?}"
+    );
+    // Student's t, 2 degrees of freedom, clipped to [0, 1]: 1/6 ± 4.303 · 0.2887 / √3.
+    assert_eq!(at60.method, report::Method::StudentT { df: 2.0 });
+    assert!(
+        at60.lo == 0.0 && (at60.hi - (1.0 / 6.0 + 0.717_1)).abs() < 1e-3,
         "{at60:?}"
     );
     let at150 = l.at_budget[1].unwrap();
@@ -382,11 +393,15 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
         .unwrap_or_else(|| panic!("{md}"));
     assert!(
         row.starts_with(
-            "| ladder | 3 | 2 of 3 seeds, mean 90, median 120 | 2 of 3 seeds, mean 114, median 144 | 0.17 ["
+            "| ladder | 3 | 2 of 3 seeds, mean 90, median 120 [60, ≥120] | 2 of 3 seeds, mean \
+             114, median 144 [84, ≥144] | 0.17 [0.00, 0.88] |"
         ),
         "{row}"
     );
-    assert!(row.contains("] (n=2) | — | 26.7s | 12 ± 0 |"), "{row}");
+    assert!(
+        row.contains("| 0.50 [0.00, 1.00] (n=2) | — | 26.7s | 12 ± 0 |"),
+        "{row}"
+    );
     assert!(
         md.contains("| ladder | 2 | 120 | — | — | 0.00 | — | — | 20.0s | 12 |"),
         "{md}"
@@ -416,6 +431,8 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     assert_eq!(get("eval_success_at_150_n"), "2");
     assert_eq!(get("eval_success_at_200_mean"), "");
     assert_eq!(get("eval_success_at_200_n"), "0");
+    assert_eq!(get("first_solved_steps_km_lo"), "60.0");
+    assert_eq!(get("first_solved_steps_km_hi"), "");
 
     // By default: quarters of the shortest seed's 120 target-stage steps.
     let r = report::report(&[run], &ReportOptions::new(&out)).unwrap();
@@ -454,11 +471,18 @@ fn comparing_two_arms_gives_intervals_censoring_and_a_claim() {
     let (a, b) = (&r.arms[0], &r.arms[1]);
     let fin = a.final_success.unwrap();
     assert_eq!((fin.estimate, fin.lo, fin.hi), (1.0, 1.0, 1.0));
+    assert_eq!(fin.method, report::Method::NoSpread);
     let auc = a.auc.unwrap();
     assert!((auc.estimate - 0.9).abs() < 1e-12, "{auc:?}");
     assert!(auc.lo < auc.estimate && auc.estimate < auc.hi, "{auc:?}");
     assert_eq!((a.reached, a.censored), (3, false));
     assert_eq!(a.total.unwrap().estimate, 10.0);
+    let km = a.total_km.unwrap();
+    assert_eq!(
+        (km.median, km.lo, km.hi),
+        (Some(10.0), Some(9.0), Some(11.0))
+    );
+    assert_eq!(b.total_km.unwrap().median, None);
     assert!((b.final_success.unwrap().estimate - 0.1).abs() < 1e-12);
     assert_eq!((b.reached, b.seeds, b.censored), (0, 3, true));
     // Censored: the 30 episodes each ran, a lower bound.
@@ -468,36 +492,58 @@ fn comparing_two_arms_gives_intervals_censoring_and_a_claim() {
     assert_eq!(r.claims.len(), 1);
     let c = &r.claims[0];
     assert_eq!((c.arm.as_str(), c.baseline.as_str()), ("fast", "never"));
-    for d in [&c.final_success, &c.auc, &c.episodes] {
+    for d in [&c.final_success, &c.auc] {
         assert_eq!(d.verdict, report::Verdict::Supported, "{d:?}");
+        assert!(d.holm.unwrap() >= d.p.unwrap(), "{d:?}");
     }
+    // Every seed of fast reached the threshold before any of never: 2 of the 20 labellings
+    // of 3 against 3 seeds are as extreme, p 0.1: no test of so few seeds reaches 5 %.
+    assert_eq!(c.episodes.verdict, report::Verdict::Inconclusive);
+    assert!((c.episodes.test.unwrap().p - 0.1).abs() < 1e-12);
+    assert!(c.first_solved.is_none(), "no evaluations");
     let line = c.line();
     println!("{line}");
     assert!(
-        line.starts_with("claim: fast vs never: final success +0.90 (95 % CI of the difference ["),
-        "{line}"
-    );
-    assert!(line.contains("— supported; AUC +0.80"), "{line}");
-    assert!(
-        line.contains("total episodes to threshold −67 % (10 vs ≥30; 95 % CI ["),
+        line.starts_with(
+            "claim: fast vs never: final success +0.90 (95 % CI of the difference [+0.47, +1.00], \
+             Welch t, df 2.0; p 0.012, Holm 0.036) — supported; AUC +0.80"
+        ),
         "{line}"
     );
     assert!(
-        line.ends_with("reached by 3 of 3 vs 0 of 3 seeds) — supported"),
+        line.ends_with(
+            "total episodes to threshold: median 10 [9, 11] vs ≥30 (Kaplan–Meier; reached by 3 \
+             of 3 vs 0 of 3 seeds; log-rank, exact over seed labels: p 0.100, Holm 0.100) — \
+             inconclusive (no ordering of so few seeds reaches 5 %)"
+        ),
         "{line}"
+    );
+    let power = c.power_line();
+    assert!(
+        power.starts_with("power: at the spread these seeds show, 3 vs 3 seeds resolve 0."),
+        "{power}"
     );
 
     let md = fs::read_to_string(out.join("summary.md")).unwrap();
+    // To read the whole report: KCAC_KEEP_REPORT=/some/dir cargo test --test report_runs
+    if let Some(keep) = std::env::var_os("KCAC_KEEP_REPORT") {
+        fs::create_dir_all(&keep).unwrap();
+        fs::write(Path::new(&keep).join("comparison_summary.md"), &md).unwrap();
+    }
     assert!(md.contains("## Claims"), "{md}");
-    assert!(md.contains(&format!("\n{line}\n")), "{md}");
+    assert!(md.contains("these lines hold 3 tests"), "{md}");
+    assert!(md.contains(&format!("\n{line}\n\n{power}\n")), "{md}");
     assert!(
-        md.contains("| fast | 3 | 1.00 [1.00, 1.00] | 0.90 ["),
+        md.contains("| fast | 3 | 1.00 [no spread] | 0.90 ["),
         "{md}"
     );
     assert!(
-        md.contains("| never | 3 | 0.10 [0.00, 0.30] | 0.10 [0.00, 0.30] | 0 of 3 seeds | — | ≥30 [≥30, ≥30] |"),
+        md.contains(
+            "| never | 3 | 0.10 [0.00, 0.53] | 0.10 [0.00, 0.53] | 0 of 3 seeds | — | ≥30 |"
+        ),
         "{md}"
     );
+    assert!(out.join("profile.png").exists());
     assert!(md.contains("| fast | 3 | 4 | 6 ± 1 | 4 + 6 = 10 |"), "{md}");
     assert!(md.contains("| 2 | 4 | 30 | 7 | 11 |"), "{md}");
     assert!(md.contains("| 0 | 0 | 30 | — | ≥30 (censored) |"), "{md}");
@@ -662,4 +708,62 @@ fn the_seeds_of_one_arm_run_in_two_directories_are_pooled() {
     let fin = r.arms[0].final_success.unwrap();
     assert!((fin.estimate - 0.5).abs() < 1e-9, "{fin:?}");
     assert_eq!(r.summaries[0].seeds.len(), 4);
+}
+
+#[test]
+fn first_solved_evaluations_are_compared_with_the_log_rank_test() {
+    let dir = tempfile::tempdir().unwrap();
+    let (early, late) = (dir.path().join("early"), dir.path().join("late"));
+    // 4 seeds each, 4 pre-training and 30 target episodes, an evaluation round every 5 target
+    // episodes (30 target-stage steps): early solves at round
+    // 1 or 2 (30 or 60 target-stage steps), late at round 5 or never.
+    write_run(&early, "early", 4, &vec![vec![0.0; 30]; 4]);
+    write_run(&late, "late", 4, &vec![vec![0.0; 30]; 4]);
+    write_evals(&early, 4, &[vec![2, 2], vec![0, 2], vec![2, 2], vec![0, 1]]);
+    write_evals(
+        &late,
+        4,
+        &[
+            vec![0, 0, 0, 0, 1],
+            vec![0; 6],
+            vec![0, 0, 0, 0, 2],
+            vec![0; 6],
+        ],
+    );
+    let mut opts = ReportOptions::new(dir.path().join("report"));
+    opts.baseline = Some("late".into());
+    let r = report::report(&[early, late], &opts).unwrap();
+    let c = &r.claims[0];
+    let f = c.first_solved.as_ref().expect("both arms have evaluations");
+    // Every early seed solved before any late one: 2 of the 70 labellings, p 0.029.
+    let lr = f.test.unwrap();
+    assert!(lr.exact && (lr.p - 2.0 / 70.0).abs() < 1e-12, "{lr:?}");
+    assert_eq!(f.verdict, report::Verdict::Supported);
+    // Final success and AUC are all 0 in both arms: the permutation test, p 1.
+    assert_eq!(c.final_success.p, Some(1.0));
+    assert_eq!(c.final_success.verdict, report::Verdict::Inconclusive);
+    let line = c.line();
+    assert!(
+        line.contains(
+            "final success +0.00 (no spread in either arm: no interval; exact permutation test \
+             over seed labels, p 1.000, Holm 1.000) — inconclusive"
+        ),
+        "{line}"
+    );
+    assert!(
+        line.contains(
+            "; target-stage steps to the first solved evaluation: median 45 [30, 60] vs ≥180 \
+             [150, ≥180] (Kaplan–Meier; log-rank, exact over seed labels: p 0.029, Holm 0.086) \
+             — supported"
+        ),
+        "{line}"
+    );
+    // Neither arm reached the training threshold: no events, no test; the family is the
+    // other 3, and Holm multiplies the smallest p by 3.
+    assert!(c.episodes.test.is_none());
+    assert!(
+        r.markdown.contains("these lines hold 3 tests"),
+        "{}",
+        r.markdown
+    );
 }

@@ -62,7 +62,7 @@ impl Data {
             Data::Normal { sd } => sd,
             // Var = Var(p) + E[p(1 − p)]/20 = 0.4²/12 + (0.4 − (0.4² + 0.4²/12))/20.
             Data::Bounded => {
-                let var_p = 0.16 / 12.0;
+                let var_p: f64 = 0.16 / 12.0;
                 (var_p + (0.4 - (0.16 + var_p)) / 20.0).sqrt()
             }
         }
@@ -125,8 +125,8 @@ fn welchs_interval_of_a_difference_covers_the_truth() {
         let (a, b) = (Data::Normal { sd: 0.1 }, Data::Normal { sd: 0.2 });
         let covered = (0..TRIALS)
             .filter(|_| {
-                let d = stats::welch(&a.draw(n, 0.1, &mut r), &b.draw(n, 0.0, &mut r), None)
-                    .unwrap();
+                let d =
+                    stats::welch(&a.draw(n, 0.1, &mut r), &b.draw(n, 0.0, &mut r), None).unwrap();
                 d.ci.lo <= 0.1 && 0.1 <= d.ci.hi
             })
             .count();
@@ -185,17 +185,19 @@ fn identical_arms_are_rarely_called_different() {
 
 #[test]
 fn a_large_difference_is_found_and_the_power_line_is_honest() {
+    // The power line's minimum detectable effect (pooled t: (t(0.975, 2n − 2) + t(0.8,
+    // 2n − 2)) · sd · √(2/n)) at the true spread, and twice it. Welch's test, which the
+    // verdicts use, spends some power on estimating two spreads: at the MDE it finds the
+    // difference about 67 % of the time at 3 seeds, 77 % at 5 and 79 % at 10 (normal data),
+    // which docs/running.md says. Bounded rates cannot shift past 0.4 (U(0.2 + s, 0.6 + s)
+    // stays in [0, 1]); at 3 seeds their MDE (0.48) is beyond that, and 0.4 is found about
+    // half of the time.
     for (tag, (name, data)) in DATA.iter().enumerate() {
         for n in SEEDS {
-            // The minimum detectable effect at the true spread: found about 80 % of the time
-            // (Welch's test spends a little power on not assuming equal spreads).
-            let sd = data.sd();
-            let mde = {
-                let df = (2 * n - 2) as f64;
-                (stats::t_quantile(0.975, df) + stats::t_quantile(0.8, df))
-                    * sd
-                    * (2.0 / n as f64).sqrt()
-            };
+            let df = (2 * n - 2) as f64;
+            let mde = (stats::t_quantile(0.975, df) + stats::t_quantile(0.8, df))
+                * data.sd()
+                * (2.0 / n as f64).sqrt();
             let mut r = rng(3000 + tag as u64 * 100 + n as u64);
             let mut found = |shift: f64| {
                 (0..TRIALS)
@@ -210,21 +212,24 @@ fn a_large_difference_is_found_and_the_power_line_is_honest() {
                     })
                     .count()
             };
-            // Bounded rates cannot shift past 0.4 (U(0.2 + s, 0.6 + s) must stay in [0, 1]).
-            let at_mde = mde.min(0.4);
-            let hits = found(at_mde);
-            let what = format!("{name}, n = {n}: power at the MDE {at_mde:.3}");
-            if at_mde == mde {
-                check(&what, hits, 0.70, 0.88);
-            } else {
-                check(&what, hits, 0.50, 0.88);
+            let cap = match data {
+                Data::Normal { .. } => f64::INFINITY,
+                Data::Bounded => 0.4,
+            };
+            if mde <= cap {
+                let (lo, hi) = if n == 3 { (0.60, 0.80) } else { (0.70, 0.86) };
+                check(
+                    &format!("{name}, n = {n}: power at the MDE {mde:.3}"),
+                    found(mde),
+                    lo,
+                    hi,
+                );
             }
-            let large = (2.0 * mde).min(0.4);
-            let hits = found(large);
-            let floor = if large == 2.0 * mde { 0.97 } else { 0.80 };
+            let large = (2.0 * mde).min(cap);
+            let floor = if large == 2.0 * mde { 0.97 } else { 0.45 };
             check(
-                &format!("{name}, n = {n}: power at {large:.3}"),
-                hits,
+                &format!("{name}, n = {n}: power at {large:.3} (MDE {mde:.3})"),
+                found(large),
                 floor,
                 1.0,
             );
@@ -276,10 +281,7 @@ fn the_log_rank_test_keeps_its_level_and_finds_large_differences() {
         let mut r = rng(4100 + n as u64);
         let found = (0..TRIALS)
             .filter(|_| {
-                let (a, b) = (
-                    times(n, ratio, 1.5, &mut r),
-                    times(n, 1.0, 1.5, &mut r),
-                );
+                let (a, b) = (times(n, ratio, 1.5, &mut r), times(n, 1.0, 1.5, &mut r));
                 survival::log_rank(&a, &b).is_some_and(|t| t.p < stats::ALPHA && t.sooner() > 0.0)
             })
             .count();

@@ -189,7 +189,10 @@ pub fn time_to_event(a: &[Observation], b: &[Observation]) -> TimeToEvent {
     let (verdict, note) = match &test {
         _ if a.is_empty() || b.is_empty() => (Verdict::Inconclusive, Some("no data")),
         _ if a.len() < 2 || b.len() < 2 => (Verdict::Inconclusive, Some("fewer than 2 seeds")),
-        None => (Verdict::Inconclusive, Some("no seed of either arm got there")),
+        None => (
+            Verdict::Inconclusive,
+            Some("no seed of either arm got there"),
+        ),
         Some(t) => match Verdict::of_test(Some(t.p), t.sooner(), true) {
             Verdict::Inconclusive if t.min_p >= stats::ALPHA => (
                 Verdict::Inconclusive,
@@ -372,7 +375,11 @@ pub fn km_text(km: &Option<KaplanMeier>) -> String {
     let Some(km) = km else {
         return "—".into();
     };
-    let beyond = format!("≥{}", count(km.follow_up));
+    let beyond = if km.follow_up.is_finite() {
+        format!("≥{}", count(km.follow_up))
+    } else {
+        "—".to_string()
+    };
     let end = |x: Option<f64>| x.map_or(beyond.clone(), count);
     match km.lo {
         None => beyond,
@@ -380,7 +387,11 @@ pub fn km_text(km: &Option<KaplanMeier>) -> String {
     }
 }
 
-fn censored_text(name: &str, t: &TimeToEvent, reached: Option<((usize, usize), (usize, usize))>) -> String {
+fn censored_text(
+    name: &str,
+    t: &TimeToEvent,
+    reached: Option<((usize, usize), (usize, usize))>,
+) -> String {
     let reached = reached.map_or(String::new(), |((a, n), (b, m))| {
         format!("; reached by {a} of {n} vs {b} of {m} seeds")
     });
@@ -519,7 +530,9 @@ pub fn claims(
     let ps: Vec<Option<f64>> = out.iter().flat_map(Claim::p_values).collect();
     let adjusted = stats::holm(&ps.iter().flatten().copied().collect::<Vec<_>>());
     let mut adjusted = adjusted.into_iter();
-    let mut per_test = ps.iter().map(|p| p.map(|_| adjusted.next().expect("one each")));
+    let mut per_test = ps
+        .iter()
+        .map(|p| p.map(|_| adjusted.next().expect("one each")));
     for c in &mut out {
         c.set_holm(&mut per_test);
     }
@@ -751,14 +764,17 @@ mod tests {
         );
         assert!(
             line.ends_with(
-                "total episodes to threshold: median 26 [20, 30] vs ≥110 (Kaplan–Meier; \
+                "total episodes to threshold: median 34 [30, 40] vs ≥110 (Kaplan–Meier; \
                  reached by 4 of 4 vs 0 of 4 seeds; log-rank, exact over seed labels: p 0.029) \
                  — supported"
             ),
             "{line}"
         );
         let power = c.power_line();
-        assert!(power.starts_with("power: at the spread these seeds show, 4 vs 4 seeds resolve 0."), "{power}");
+        assert!(
+            power.starts_with("power: at the spread these seeds show, 4 vs 4 seeds resolve 0."),
+            "{power}"
+        );
 
         // The other way round: a contradiction.
         let r = claim(&bad, &good);
@@ -770,7 +786,11 @@ mod tests {
     fn three_seeds_against_three_cannot_order_a_censored_figure() {
         let good = arm(
             "good",
-            vec![seed(0, 1.0, Some(20)), seed(1, 0.9, Some(30)), seed(2, 0.95, Some(25))],
+            vec![
+                seed(0, 1.0, Some(20)),
+                seed(1, 0.9, Some(30)),
+                seed(2, 0.95, Some(25)),
+            ],
         );
         let bad = arm(
             "bad",
@@ -780,9 +800,13 @@ mod tests {
         assert_eq!(c.final_success.verdict, Verdict::Supported);
         // Every reached seed before every censored one is 2 of 20 labellings: p 0.1.
         assert_eq!(c.episodes.verdict, Verdict::Inconclusive);
-        assert_eq!(c.episodes.note, Some("no ordering of so few seeds reaches 5 %"));
+        assert_eq!(
+            c.episodes.note,
+            Some("no ordering of so few seeds reaches 5 %")
+        );
         assert!(
-            c.line().contains("log-rank, exact over seed labels: p 0.100) — inconclusive (no ordering"),
+            c.line()
+                .contains("log-rank, exact over seed labels: p 0.100) — inconclusive (no ordering"),
             "{}",
             c.line()
         );

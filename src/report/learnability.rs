@@ -61,7 +61,14 @@ pub struct Censored {
 impl Censored {
     /// Seeds' times, `None` censored after every event (as +∞).
     pub fn of(values: &[Option<f64>]) -> Censored {
-        let last = values.iter().flatten().copied().fold(0.0, f64::max);
+        let last = values
+            .iter()
+            .flatten()
+            .copied()
+            .fold(
+                f64::INFINITY,
+                |m, v| if m.is_finite() { m.max(v) } else { v },
+            );
         Censored::with_follow_up(&values.iter().map(|&v| (v, last)).collect::<Vec<_>>())
     }
 

@@ -30,8 +30,8 @@ pub use learnability::{
 pub use plot::{Curve, Figure};
 pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};
 pub use stats::{Interval, Method, Verdict};
-pub use survival::{KaplanMeier, LogRank, Observation};
 pub use summary::{first_reaching, solved, summarize, CurriculumSummary, MeanStd, SeedSummary};
+pub use survival::{KaplanMeier, LogRank, Observation};
 
 pub use crate::plan::Metric;
 
@@ -147,10 +147,10 @@ pub fn default_out(dirs: &[PathBuf]) -> PathBuf {
 }
 
 /// The performance profile of an arm's final success (rliable, Agarwal et al. 2021): at
-/// each τ in [0, 1] (steps of 0.01), the fraction of its seeds with final success above τ.
+/// each τ in [0, 1] (steps of 0.002), the fraction of its seeds with final success above τ.
 pub fn profile(s: &CurriculumSummary) -> Curve {
     let finals: Vec<f64> = s.seeds.iter().filter_map(|x| x.final_success).collect();
-    let x: Vec<f64> = (0..=100).map(|i| f64::from(i) / 100.0).collect();
+    let x: Vec<f64> = (0..=500).map(|i| f64::from(i) / 500.0).collect();
     let mean: Vec<f64> = x
         .iter()
         .map(|&t| {
@@ -515,8 +515,7 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         // rliable's performance profile: the fraction of each arm's seeds above τ.
         let fig = Figure {
             title: format!("Target task {target}: performance profile of final success"),
-            x_label: "τ (final success: mean success of the last window of target episodes)"
-                .into(),
+            x_label: "τ (final success: mean success of the last window of target episodes)".into(),
             y_label: "fraction of seeds with final success > τ".into(),
             curves: summaries.iter().map(profile).collect(),
             markers: vec![],

@@ -210,13 +210,9 @@ pub fn welch(a: &[f64], b: &[f64], bounds: Bounds) -> Option<MeanDifference> {
             p: permutation_p(a, b),
         });
     }
-    let (va, vb) = (
-        variance(a) / a.len() as f64,
-        variance(b) / b.len() as f64,
-    );
+    let (va, vb) = (variance(a) / a.len() as f64, variance(b) / b.len() as f64);
     let se = (va + vb).sqrt();
-    let df = (va + vb).powi(2)
-        / (va * va / (a.len() - 1) as f64 + vb * vb / (b.len() - 1) as f64);
+    let df = (va + vb).powi(2) / (va * va / (a.len() - 1) as f64 + vb * vb / (b.len() - 1) as f64);
     let half = t_crit(df) * se;
     Some(MeanDifference {
         ci: clip(
@@ -560,17 +556,26 @@ mod tests {
         let ci = mean_interval(&[0.1, 0.4, 0.5, 0.9, 0.3, 0.6], None).unwrap();
         // mean 0.4667, sd 0.2733, se 0.1116, t(0.975, 5) = 2.5706.
         assert!(close(ci.estimate, 0.466_666_7, 1e-6));
-        assert!(close(ci.hi - ci.estimate, 2.570_581_8 * 0.111_555_4, 1e-5), "{ci:?}");
+        assert!(
+            close(ci.hi - ci.estimate, 2.570_581_8 * 0.111_555_4, 1e-5),
+            "{ci:?}"
+        );
         assert_eq!(ci.method, Method::StudentT { df: 5.0 });
         // Clipped to a fraction's range.
         let wide = mean_interval(&[0.0, 1.0, 1.0], FRACTION).unwrap();
         assert_eq!(wide.hi, 1.0);
         assert!(wide.lo == 0.0 && wide.has_width());
         let same = mean_interval(&[0.7; 5], FRACTION).unwrap();
-        assert_eq!((same.lo, same.hi, same.method), (0.7, 0.7, Method::NoSpread));
+        assert_eq!(
+            (same.lo, same.hi, same.method),
+            (0.7, 0.7, Method::NoSpread)
+        );
         assert!(!same.has_width());
         let one = mean_interval(&[0.8], None).unwrap();
-        assert_eq!((one.lo, one.hi, one.n, one.method), (0.8, 0.8, 1, Method::Single));
+        assert_eq!(
+            (one.lo, one.hi, one.n, one.method),
+            (0.8, 0.8, 1, Method::Single)
+        );
         assert!(mean_interval(&[], None).is_none());
     }
 
@@ -586,7 +591,10 @@ mod tests {
         };
         assert!(close(df, 5.584_615, 1e-5), "{df}");
         assert!(close(d.ci.estimate, 0.8375, 1e-12));
-        assert!(close(d.ci.lo, 0.704_139, 1e-5) && close(d.ci.hi, 0.970_861, 1e-5), "{d:?}");
+        assert!(
+            close(d.ci.lo, 0.704_139, 1e-5) && close(d.ci.hi, 0.970_861, 1e-5),
+            "{d:?}"
+        );
         assert!(close(d.p.unwrap(), 7.954_6e-6, 1e-9), "{d:?}");
         assert_eq!(Verdict::of_difference(&d, true), Verdict::Supported);
         assert_eq!(Verdict::of_difference(&d, false), Verdict::Contradicted);
@@ -594,7 +602,10 @@ mod tests {
         assert_eq!(Verdict::of_difference(&r, true), Verdict::Contradicted);
         // Overlapping arms.
         let o = welch(&[0.2, 0.8, 0.5, 0.4], &[0.3, 0.7, 0.6, 0.2], None).unwrap();
-        assert!(o.ci.lo < 0.0 && o.ci.hi > 0.0 && o.p.unwrap() > 0.5, "{o:?}");
+        assert!(
+            o.ci.lo < 0.0 && o.ci.hi > 0.0 && o.p.unwrap() > 0.5,
+            "{o:?}"
+        );
         assert_eq!(Verdict::of_difference(&o, true), Verdict::Inconclusive);
     }
 
@@ -603,14 +614,20 @@ mod tests {
         let d = welch(&[1.0, 1.0, 1.0], &[0.0, 0.0, 0.3], FRACTION_DIFFERENCE).unwrap();
         assert_eq!(d.ci.method, Method::Welch { df: 2.0 });
         // se = 0.1732 / √3 = 0.1; 0.9 ± 4.3027 · 0.1, the top clipped at 1.
-        assert!(close(d.ci.lo, 0.9 - 0.430_265_3, 1e-6) && d.ci.hi == 1.0, "{d:?}");
+        assert!(
+            close(d.ci.lo, 0.9 - 0.430_265_3, 1e-6) && d.ci.hi == 1.0,
+            "{d:?}"
+        );
     }
 
     #[test]
     fn no_spread_in_either_arm_is_decided_by_the_permutation_test() {
         // 3 against 3: 2 of the 20 labellings are as extreme, p = 0.1, inconclusive.
         let d = welch(&[1.0; 3], &[0.0; 3], FRACTION_DIFFERENCE).unwrap();
-        assert_eq!((d.ci.method, d.ci.lo, d.ci.hi), (Method::NoSpread, 1.0, 1.0));
+        assert_eq!(
+            (d.ci.method, d.ci.lo, d.ci.hi),
+            (Method::NoSpread, 1.0, 1.0)
+        );
         assert!(close(d.p.unwrap(), 0.1, 1e-12));
         assert_eq!(Verdict::of_difference(&d, true), Verdict::Inconclusive);
         // 4 against 4: 2 of 70, p = 0.029, supported.
@@ -631,7 +648,11 @@ mod tests {
     #[test]
     fn the_permutation_test_counts_labellings() {
         // 1, 2 against 3, 4: |d| = 2; of the 6 labellings, {1,2} and {3,4} are as extreme.
-        assert!(close(permutation_p(&[1.0, 2.0], &[3.0, 4.0]).unwrap(), 2.0 / 6.0, 1e-12));
+        assert!(close(
+            permutation_p(&[1.0, 2.0], &[3.0, 4.0]).unwrap(),
+            2.0 / 6.0,
+            1e-12
+        ));
         // 1, 4 against 2, 3: |d| = 0, every labelling is as extreme.
         assert_eq!(permutation_p(&[1.0, 4.0], &[2.0, 3.0]), Some(1.0));
         assert_eq!(binomial(10, 5), Some(252));
@@ -669,8 +690,8 @@ mod tests {
     #[test]
     fn the_interquartile_mean() {
         assert_eq!(iqm(&[1.0, 2.0, 3.0]), Some(2.0));
-        // 8 values: 2 cut from each end.
-        assert_eq!(iqm(&[9.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 100.0]), Some(3.0));
+        // 8 values: 2 cut from each end, the mean of 2, 3, 4, 5.
+        assert_eq!(iqm(&[9.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 100.0]), Some(3.5));
         assert!(iqm(&[]).is_none());
         let few = iqm_interval(&[0.1, 0.5, 0.9]).unwrap();
         assert!(!few.has_width() && few.n == 3);

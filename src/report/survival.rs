@@ -82,7 +82,11 @@ pub fn kaplan_meier(obs: &[Observation]) -> Option<KaplanMeier> {
     for (t, n, d) in event_times(obs) {
         let (n, d) = (n as f64, d as f64);
         s *= 1.0 - d / n;
-        greenwood += if n > d { d / (n * (n - d)) } else { f64::INFINITY };
+        greenwood += if n > d {
+            d / (n * (n - d))
+        } else {
+            f64::INFINITY
+        };
         if let Some(h) = half_at.take() {
             // Exactly one half from `h` to this event: the midpoint.
             median = Some((h + t) / 2.0);
@@ -279,7 +283,7 @@ pub fn log_rank(a: &[Observation], b: &[Observation]) -> Option<LogRank> {
                 if x >= chi2 - tolerance {
                     extreme += 1;
                 }
-                let same = 1e-9 * max.abs().max(1.0);
+                let same = 1e-9 * x.abs().max(1.0);
                 if x > max + same {
                     (max, at_max) = (x, 1);
                 } else if (x - max).abs() <= same {
@@ -362,9 +366,18 @@ mod tests {
         // Censored early (a seed stopped at 50): it leaves the risk set, 2 of 2 remaining
         // reached: one half from 100 to 200, the median their midpoint 150.
         let km = kaplan_meier(&[
-            Observation { time: 50.0, event: false },
-            Observation { time: 100.0, event: true },
-            Observation { time: 200.0, event: true },
+            Observation {
+                time: 50.0,
+                event: false,
+            },
+            Observation {
+                time: 100.0,
+                event: true,
+            },
+            Observation {
+                time: 200.0,
+                event: true,
+            },
         ])
         .unwrap();
         assert_eq!(km.median, Some(150.0));
@@ -372,7 +385,10 @@ mod tests {
         let km = kaplan_meier(&obs(&[Some(1.0), Some(3.0), None, None], 9.0)).unwrap();
         assert_eq!(km.median, None);
         let never = kaplan_meier(&obs(&[None, None, None], 30.0)).unwrap();
-        assert_eq!((never.events, never.median, never.lo, never.hi), (0, None, None, None));
+        assert_eq!(
+            (never.events, never.median, never.lo, never.hi),
+            (0, None, None, None)
+        );
         assert!(kaplan_meier(&[]).is_none());
     }
 
@@ -401,10 +417,16 @@ mod tests {
     fn many_seeds_use_the_chi_square_approximation() {
         // 10 against 10: C(20, 10) = 184,756 labellings, past the exact limit.
         let a: Vec<Observation> = (1..=10)
-            .map(|t| Observation { time: f64::from(t), event: true })
+            .map(|t| Observation {
+                time: f64::from(t),
+                event: true,
+            })
             .collect();
         let b: Vec<Observation> = (1..=10)
-            .map(|t| Observation { time: f64::from(t) + 0.5, event: t % 2 == 0 })
+            .map(|t| Observation {
+                time: f64::from(t) + 0.5,
+                event: t % 2 == 0,
+            })
             .collect();
         let lr = log_rank(&a, &b).unwrap();
         assert!(!lr.exact && lr.min_p == 0.0);

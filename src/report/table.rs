@@ -124,7 +124,11 @@ fn comparison(md: &mut String, arms: &[ArmStats], first: &CurriculumSummary) {
         first.window,
         first.threshold
     );
-    let _ = writeln!(md, "|---|---|---|{}---|---|---|---|", if iqm { "---|" } else { "" });
+    let _ = writeln!(
+        md,
+        "|---|---|---|{}---|---|---|---|",
+        if iqm { "---|" } else { "" }
+    );
     for a in arms {
         let _ = writeln!(
             md,
@@ -161,20 +165,23 @@ fn claims(md: &mut String, claims: &[Claim]) {
          interval). Censored figures (total episodes to threshold; target-stage steps to the \
          first solved evaluation, when both arms have evaluations): each arm's Kaplan–Meier \
          median, and the log-rank test between the arms, its p-value exact over every labelling \
-         of the seeds up to {} labellings (about 8 seeds an arm), else from χ². Supported: the \
-         interval (the test) excludes no difference at 5 % in the claimed direction (higher \
-         success and AUC, the threshold or a solved evaluation sooner); contradicted: in the \
-         other direction; otherwise (or with fewer than 2 seeds in an arm) inconclusive. \
+         of the seeds up to {},{:03} labellings (about 8 seeds an arm), else from χ². \
+         Supported: the interval excludes 0 (the test rejects \"no difference\" at 5 %) in the \
+         claimed direction (higher success and AUC, the threshold or a solved evaluation \
+         sooner); contradicted: in the other direction; otherwise (or with fewer than 2 seeds \
+         in an arm) inconclusive. \
          Multiple comparisons: these lines hold {m} tests; each verdict is at 5 % on its own, so \
          if no arm differed, up to {:.0} % of such reports would show at least one verdict \
          that is not inconclusive. `Holm` is each p-value after Holm's correction over the \
          {m}: a verdict whose Holm p is below 0.05 holds with the family-wise rate kept at 5 \
          %. The power line under each claim: the smallest difference of means its seeds \
          resolve with 80 % power (two-sided α 0.05; (t(0.975, df) + t(0.8, df)) × pooled SD \
-         × √(1/na + 1/nb), df = na + nb − 2), and the hazard ratio the log-rank test's events \
-         resolve (Schoenfeld).\n",
+         × √(1/na + 1/nb), df = na + nb − 2; Welch's test, which gives the verdicts, has \
+         somewhat less power at 3 seeds an arm: about 67 % there, 77 % at 5), and the hazard \
+         ratio the log-rank test's events resolve (Schoenfeld).\n",
         claims[0].baseline,
-        super::survival::EXACT_LOG_RANK_LIMIT,
+        super::survival::EXACT_LOG_RANK_LIMIT / 1000,
+        super::survival::EXACT_LOG_RANK_LIMIT % 1000,
         100.0 * (1.0 - (1.0 - stats::ALPHA).powi(m as i32)),
     );
     for c in claims {
@@ -480,7 +487,10 @@ mod tests {
         assert_eq!(steps_name(2500), "2500");
         assert_eq!(steps_name(180), "180");
         let c = Censored::of(&[Some(1200.0), None, Some(1800.0)]);
-        assert_eq!(censored(&c, 3), "2 of 3 seeds, mean 1500, median 1800");
+        assert_eq!(
+            censored(&c, 3),
+            "2 of 3 seeds, mean 1500, median 1800 [1200, ≥1800]"
+        );
         let none = Censored::of(&[None, None]);
         assert_eq!(censored(&none, 2), "0 of 2 seeds, mean —, median —");
         assert_eq!(censored(&none, 0), "— (no evaluations)");
