@@ -40,6 +40,11 @@ pub struct SeedLearnability {
     /// Target-stage training steps per second: the episodes' `steps` summed over their
     /// `wall_s` summed (evaluations excluded).
     pub steps_per_s: Option<f64>,
+    /// The seed's elapsed seconds (all stages) when its first solved evaluation ran.
+    pub first_solved_wall: Option<f64>,
+    /// Of the seed's environment steps (all stages), those the learner did not choose:
+    /// demonstrations and the script's part of scripted starts. They are in every total.
+    pub scripted_steps: u64,
 }
 
 /// A time-to-event figure over seeds, censored seeds (no event) included.
@@ -208,6 +213,18 @@ fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnabi
             .map(|e| e.elapsed_s - pre_elapsed)
             .filter(|w| w.is_finite()),
         steps_per_s: (wall > 0.0).then(|| steps as f64 / wall),
+        first_solved_wall: first.and_then(|f| {
+            seed.episodes
+                .iter()
+                .find(|e| e.env_steps >= f)
+                .map(|e| e.elapsed_s)
+        }),
+        // The seed's steps counter holds every world step of training; its episodes' own
+        // `steps` are the learner's. The rest is scripted.
+        scripted_steps: seed.episodes.last().map_or(0, |last| {
+            let own: u64 = seed.episodes.iter().map(|e| e.steps).sum();
+            last.env_steps.saturating_sub(own)
+        }),
     }
 }
 

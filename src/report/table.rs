@@ -308,10 +308,13 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
     for b in budgets {
         let _ = write!(md, " eval success @ {} |", steps_name(*b));
     }
-    let _ = writeln!(md, " wall time | steps/s |");
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|{}---|---|",
+        " wall time | steps/s | first solved eval (wall time, all stages) | scripted steps (in the totals) |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|{}---|---|---|---|",
         "---|".repeat(budgets.len())
     );
     let opt = |x: Option<u64>| x.map_or("—".to_string(), |v| v.to_string());
@@ -335,9 +338,11 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
             }
             let _ = writeln!(
                 md,
-                " {} | {} |",
+                " {} | {} | {} | {} |",
                 s.wall_s.map_or("—".to_string(), duration),
-                s.steps_per_s.map_or("—".to_string(), |v| format!("{v:.0}"))
+                s.steps_per_s.map_or("—".to_string(), |v| format!("{v:.0}")),
+                s.first_solved_wall.map_or("—".to_string(), duration),
+                s.scripted_steps
             );
         }
     }

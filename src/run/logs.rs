@@ -333,7 +333,7 @@ pub struct EpisodeLog {
 pub fn read_episodes(path: &Path) -> Result<EpisodeLog, LogReadError> {
     let mut basis_cols = Vec::new();
     let mut basis = Vec::new();
-    let rows = read_csv(path, &[COMPONENTS_FIELD], |headers| {
+    let rows = read_csv(path, &[COMPONENTS_FIELD, START_STEP_COLUMN], |headers| {
         for (i, h) in headers.iter().enumerate() {
             if let Some(name) = h.strip_prefix("r_") {
                 basis_cols.push(i);
