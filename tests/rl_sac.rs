@@ -228,6 +228,92 @@ fn demo_ratio_outside_zero_one_is_an_invalid_configuration() {
     }
 }
 
+#[test]
+fn demo_bc_negative_or_non_finite_is_an_invalid_configuration() {
+    for w in [-0.1, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let bad = SacConfig {
+            demo_bc: w,
+            ..small_config()
+        };
+        match Sac::new(4, 2, &bad, 0, &Device::Cpu) {
+            Err(RlError::InvalidConfig { what }) => assert!(what.contains("demo_bc"), "{what}"),
+            other => panic!("{w}: {:?}", other.map(|_| ())),
+        }
+        let mut sac = Sac::new(4, 2, &small_config(), 0, &Device::Cpu).unwrap();
+        assert!(matches!(
+            sac.switch_stage(&bad, &Transfer::EVERYTHING),
+            Err(RlError::InvalidConfig { .. })
+        ));
+    }
+    for w in [0.0, 0.5, 10.0] {
+        let ok = SacConfig {
+            demo_bc: w,
+            ..small_config()
+        };
+        assert!(Sac::new(4, 2, &ok, 0, &Device::Cpu).is_ok());
+    }
+    // 0 is not written, so default configurations serialise as before.
+    let json = serde_json::to_value(small_config()).unwrap();
+    assert!(json.get("demo_bc").is_none(), "{json}");
+    let with = SacConfig {
+        demo_bc: 0.25,
+        ..small_config()
+    };
+    let back: SacConfig = serde_json::from_value(serde_json::to_value(&with).unwrap()).unwrap();
+    assert_eq!(back, with);
+}
+
+/// The deterministic action's mean distance from `demo(obs)` over a grid of observations.
+fn bc_distance(sac: &mut Sac, demo: impl Fn(f32) -> f32) -> f32 {
+    let mut act = [0f32; 1];
+    let mut sum = 0.0;
+    for i in 0..21 {
+        let x = -1.0 + 0.1 * i as f32;
+        sac.act(&[x, 0.5], ActMode::Deterministic, &mut act).unwrap();
+        sum += (act[0] - demo(x)).abs();
+    }
+    sum / 21.0
+}
+
+#[test]
+fn demo_bc_pulls_the_mean_action_toward_the_demonstrations() {
+    // Demonstrations only (no online step: every batch is all demonstrations), zero
+    // rewards, so the critics give the actor no direction of their own.
+    let demo = |x: f32| 0.4 + 0.5 * x;
+    let run = |demo_bc: f64, kernels: Kernels| {
+        let cfg = SacConfig {
+            batch_size: 32,
+            demo_ratio: 0.5,
+            demo_bc,
+            ..small_config()
+        };
+        let mut sac = Sac::new(2, 1, &cfg, 5, &Device::Cpu).unwrap();
+        sac.set_kernels(kernels);
+        for i in 0..40 {
+            let x = -1.0 + 2.0 * (i as f32 * 0.618).fract();
+            let o = [x, 0.5];
+            sac.observe_demo(&o, &[demo(x)], 0.0, &o, false, i % 10 == 9)
+                .unwrap();
+        }
+        let before = bc_distance(&mut sac, demo);
+        for _ in 0..150 {
+            sac.update().unwrap();
+        }
+        let after = bc_distance(&mut sac, demo);
+        (before, after, sac.stats().unwrap())
+    };
+    let (before, after, stats) = run(2.0, Kernels::Fused);
+    assert!(before > 0.2, "starts away from the demonstrations: {before}");
+    assert!(after < 0.25 * before, "{before} → {after}");
+    assert!(stats.bc_loss.unwrap() < 0.05, "{stats:?}");
+    let (_, composite_after, _) = run(2.0, Kernels::Composite);
+    assert!((composite_after - after).abs() < 0.02, "{after} vs {composite_after}");
+    // Without the term the demonstrations are only transitions to value, not to copy.
+    let (_, plain_after, plain) = run(0.0, Kernels::Fused);
+    assert!(plain.bc_loss.is_none());
+    assert!(after < 0.5 * plain_after, "{after} vs without {plain_after}");
+}
+
 /// log π of a tanh-squashed Gaussian in f64: log N(u; μ, σ) − log(1 − tanh²u), the last
 /// term written as log sech²u = −2 log cosh u (1 − a² itself cancels badly near |a| = 1).
 fn logp_reference(mu: f64, log_std: f64, eps: f64) -> (f64, f64) {
@@ -474,6 +560,17 @@ fn checkpoint_resume_with_demonstrations_and_critic_layer_norm_continues_bit_ide
         demo_ratio: 0.5,
         ..small_config()
     }; // both rings wrap around, demonstrations pending at the checkpoint
+    resume_continues_bit_identically(&cfg, true);
+}
+
+#[test]
+fn checkpoint_resume_with_demo_bc_continues_bit_identically() {
+    let cfg = SacConfig {
+        buffer_size: 150,
+        demo_ratio: 0.5,
+        demo_bc: 0.5,
+        ..small_config()
+    };
     resume_continues_bit_identically(&cfg, true);
 }
 

@@ -517,6 +517,13 @@ impl Sac {
             kernels::to_host(&self.ws.alpha_grad)?[1],
         ];
         tensors.push(("last_losses".to_string(), F32View::owned(vec![4], &losses)));
+        // The behaviour-cloning term only where there is one: without, the file is as before.
+        if self.config.demo_bc > 0.0 {
+            tensors.push((
+                "last_bc_loss".to_string(),
+                F32View::owned(vec![1], &kernels::to_host(&self.ws.bc_loss)?),
+            ));
+        }
         let b = &self.buffer;
         let (o, a) = (self.obs_dim, self.act_dim);
         tensors.extend(buffer_tensors("buffer", b));
@@ -641,6 +648,10 @@ impl Sac {
         kernels::write_host(k, &fresh.ws.alpha_grad, |d| {
             d.copy_from_slice(&losses[2..4])
         })?;
+        if meta.config.demo_bc > 0.0 {
+            let bc = loaded.get("last_bc_loss", &[1])?;
+            kernels::write_host(k, &fresh.ws.bc_loss, |d| d.copy_from_slice(&bc))?;
+        }
         fresh.ws.updates = meta.ws_updates;
 
         let dims = (self.obs_dim, self.act_dim);

@@ -748,6 +748,68 @@ pub fn squash_bwd(
     assign(g_head, &Tensor::cat(&[gu, gls], 1)?)
 }
 
+/// Behaviour cloning on the first `rows` rows of a batch: adds the gradient with respect
+/// to the head `[b, 2A]` of `coef · mean_{r < rows} Σ_j (tanh(μ_rj) − a_rj)²` to the mean
+/// columns of `g_head [b, 2A]` (∂/∂μ = coef · 2 (tanh μ − a)(1 − tanh² μ) / rows), and
+/// writes the term's value into `loss [1]`. `act [b, A]` holds the demonstrated actions.
+pub fn bc_grad(
+    mode: Kernels,
+    g_head: &Tensor,
+    loss: &Tensor,
+    head: &Tensor,
+    act: &Tensor,
+    rows: usize,
+    coef: f64,
+) -> Result<()> {
+    let (b, a2) = g_head.dims2()?;
+    let a = a2 / 2;
+    if rows == 0 || rows > b {
+        return Err(candle_core::Error::Msg(format!(
+            "bc_grad: {rows} demonstration rows in a batch of {b}"
+        ))
+        .into());
+    }
+    let c = coef / rows as f64;
+    if mode.fused_on(g_head)
+        && g_head.is_contiguous()
+        && head.is_contiguous()
+        && act.is_contiguous()
+    {
+        let c2 = (2.0 * c) as f32;
+        cpu::run("bc_grad", g_head, &[head, act], |d, l, s| {
+            let (h, ac) = (s[0].contiguous(), s[1].contiguous());
+            let d = &mut d[l.start_offset()..l.start_offset() + rows * a2];
+            for r in 0..rows {
+                for j in 0..a {
+                    let t = h[r * a2 + j].tanh();
+                    d[r * a2 + j] += c2 * (t - ac[r * a + j]) * (1.0 - t * t);
+                }
+            }
+            Ok(())
+        })?;
+        return cpu::run("bc_loss", loss, &[head, act], |d, l, s| {
+            let (h, ac) = (s[0].contiguous(), s[1].contiguous());
+            let mut sum = 0f64;
+            for r in 0..rows {
+                for j in 0..a {
+                    let e = (h[r * a2 + j].tanh() - ac[r * a + j]) as f64;
+                    sum += e * e;
+                }
+            }
+            d[l.start_offset()] = (c * sum) as f32;
+            Ok(())
+        });
+    }
+    let t = head.narrow(0, 0, rows)?.narrow(1, 0, a)?.tanh()?;
+    let e = (&t - act.narrow(0, 0, rows)?)?;
+    let one_minus = t.sqr()?.neg()?.affine(1.0, 1.0)?;
+    let g_top = g_head.narrow(0, 0, rows)?;
+    let g_mu = (g_top.narrow(1, 0, a)? + ((&e * one_minus)? * (2.0 * c))?)?;
+    let top = Tensor::cat(&[g_mu, g_top.narrow(1, a, a)?], 1)?.contiguous()?;
+    g_head.slice_set(&top, 0, 0)?;
+    assign(loss, &(e.sqr()?.sum_all()? * c)?.reshape(1)?)
+}
+
 /// `dst [1] = exp(src [1])`.
 pub fn exp_into(mode: Kernels, dst: &Tensor, src: &Tensor) -> Result<()> {
     if mode.fused_on(dst) {

@@ -58,6 +58,14 @@ pub struct SacConfig {
     /// buffer (RLPD's symmetric sampling at 0.5). In [0, 1]; 0 = no demonstrations sampled.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub demo_ratio: f64,
+    /// Weight of a behaviour-cloning term on the demonstration rows of each batch (Nair et
+    /// al. 2018; TD3+BC, Fujimoto & Gu 2021): the actor's loss gains
+    /// `demo_bc · mean over the batch's demonstration rows of Σ_j (tanh(μ(s))_j − a_j)²`,
+    /// the policy's deterministic action against the demonstrated one. Finite and ≥ 0;
+    /// 0 = no such term (the update is then exactly the one without it). Has an effect only
+    /// where a batch holds demonstration rows (`demo_ratio` > 0 and demonstrations stored).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub demo_bc: f64,
 }
 
 fn one() -> usize {
@@ -90,6 +98,7 @@ impl Default for SacConfig {
             n_step: 1,
             critic_layer_norm: false,
             demo_ratio: 0.0,
+            demo_bc: 0.0,
         }
     }
 }

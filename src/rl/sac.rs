@@ -72,6 +72,10 @@ pub struct SacStats {
     pub actor_loss: Option<f64>,
     /// Only with a learned α.
     pub alpha_loss: Option<f64>,
+    /// Only with `demo_bc` > 0: the behaviour-cloning term of the latest update's actor
+    /// loss (`demo_bc` · mean squared distance; 0 when its batch held no demonstrations).
+    /// `actor_loss` is the SAC part without it.
+    pub bc_loss: Option<f64>,
     pub buffer_len: usize,
 }
 
@@ -105,6 +109,8 @@ pub(crate) struct UpdateWs {
     pub alpha_grad: Tensor,
     pub critic_loss: Tensor,
     pub actor_loss: Tensor,
+    /// `[1]`: the behaviour-cloning term of the latest update (with `demo_bc` > 0).
+    pub bc_loss: Tensor,
     pub idx: Vec<usize>,
     /// Rows `0..demo_rows` of the latest batch came from the demonstration buffer (their
     /// `idx` index it), the rest from the online buffer.
@@ -200,6 +206,9 @@ pub(crate) fn validate_config(c: &SacConfig) -> Result<()> {
             c.demo_ratio
         ));
     }
+    if !(c.demo_bc.is_finite() && c.demo_bc >= 0.0) {
+        return bad(format!("demo_bc must be finite and ≥ 0, got {}", c.demo_bc));
+    }
     if !(1..=1000).contains(&c.n_step) {
         return bad(format!("n_step must lie in 1..=1000, got {}", c.n_step));
     }
@@ -262,6 +271,7 @@ impl UpdateWs {
             alpha_grad: z(&[2])?,
             critic_loss: z(&[1])?,
             actor_loss: z(&[1])?,
+            bc_loss: z(&[1])?,
             idx: vec![0; b],
             demo_rows: 0,
             updates: 0,
@@ -623,7 +633,8 @@ impl Sac {
 
     /// Run one gradient update now (critics, actor, α, targets) on a sampled batch: with
     /// demonstrations and `demo_ratio` > 0, its first round(demo_ratio · batch) rows from
-    /// the demonstration buffer, the rest from the online buffer.
+    /// the demonstration buffer, the rest from the online buffer. With `demo_bc` > 0 the
+    /// actor's loss gains the behaviour-cloning term on those rows.
     pub fn update(&mut self) -> Result<()> {
         let nd = self.demo_rows(self.ws.b);
         if nd < self.ws.b && self.buffer.is_empty() {
@@ -794,6 +805,15 @@ impl Sac {
         let head_obs = head.narrow(0, 0, b)?;
         let eps_obs = ws.eps.narrow(0, 0, b)?;
         kernels::squash_bwd(k, &g_head, &ws.g_act, &head_obs, &eps_obs, &self.alpha)?;
+        // Behaviour cloning on the demonstration rows (the batch's first `nd`).
+        if self.config.demo_bc > 0.0 {
+            if nd > 0 {
+                let bc = self.config.demo_bc;
+                kernels::bc_grad(k, &g_head, &ws.bc_loss, &head_obs, &ws.act, nd, bc)?;
+            } else {
+                kernels::write_host(k, &ws.bc_loss, |d| d[0] = 0.0)?;
+            }
+        }
         let asz = &self.actor_shape;
         asz.backward(
             k,
@@ -926,6 +946,11 @@ impl Sac {
             actor_loss: scalar(&self.ws.actor_loss)?,
             alpha_loss: if auto {
                 scalar(&self.ws.alpha_grad.narrow(0, 1, 1)?)?
+            } else {
+                None
+            },
+            bc_loss: if self.config.demo_bc > 0.0 {
+                scalar(&self.ws.bc_loss)?
             } else {
                 None
             },

@@ -106,8 +106,12 @@ fn perturb_layer_norms(sac: &Sac) {
     assert!(values.iter().filter(|v| **v != 0.0).count() > values.len() / 2);
 }
 
-fn check_update_gradients(mode: Kernels, layer_norm: bool) {
+/// One update's gradients against autograd; with `demo_bc` > 0, half of the batch comes
+/// from demonstrations and the actor's loss has the behaviour-cloning term on them.
+fn check_update_gradients(mode: Kernels, layer_norm: bool, demo_bc: f64) {
     let cfg = SacConfig {
+        demo_ratio: if demo_bc > 0.0 { 0.5 } else { 0.0 },
+        demo_bc,
         batch_size: 6,
         buffer_size: 50,
         learning_starts: 1000,
@@ -130,6 +134,11 @@ fn check_update_gradients(mode: Kernels, layer_norm: bool) {
         let nobs = [next(), next(), next()];
         sac.observe(&obs, &act, next(), &nobs, i % 7 == 3, false)
             .unwrap();
+        if demo_bc > 0.0 && i % 2 == 0 {
+            let demo_act = [next() * 0.95, -next() * 0.95];
+            sac.observe_demo(&nobs, &demo_act, next(), &obs, i % 5 == 1, false)
+                .unwrap();
+        }
     }
     if layer_norm {
         perturb_layer_norms(&sac);
@@ -249,7 +258,27 @@ fn check_update_gradients(mode: Kernels, layer_norm: bool) {
         .unwrap()
         .mean_all()
         .unwrap();
-    let grads = actor_loss.backward().unwrap();
+    // behaviour cloning: demo_bc · mean over the demonstration rows of Σ_j (tanh μ − a)²
+    let nd = ws.demo_rows;
+    assert_eq!(nd, if demo_bc > 0.0 { b / 2 } else { 0 });
+    let total_loss = if nd > 0 {
+        let head = mlp(&actor_p, &[&obs], 0, 1, layers, false).unwrap();
+        let mu = head.narrow(0, 0, nd).unwrap().narrow(1, 0, a).unwrap();
+        let demo_act = ws.act.narrow(0, 0, nd).unwrap();
+        let bc = ((mu.tanh().unwrap() - demo_act).unwrap().sqr().unwrap().sum_all())
+            .unwrap()
+            .affine(demo_bc / nd as f64, 0.0)
+            .unwrap();
+        let ours = kernels::to_host(&ws.bc_loss).unwrap()[0];
+        close("bc_loss", &[ours], &[bc.to_scalar::<f32>().unwrap()]);
+        assert!(ours > 0.0);
+        assert_eq!(sac.stats().unwrap().bc_loss, Some(ours as f64));
+        (&actor_loss + bc).unwrap()
+    } else {
+        assert_eq!(sac.stats().unwrap().bc_loss, None);
+        actor_loss.clone()
+    };
+    let grads = total_loss.backward().unwrap();
     let ours = kernels::to_host(&sac.actor.grad).unwrap();
     for (s, var) in sac.actor.specs.iter().zip(&actor_vars) {
         let want = grads
@@ -277,22 +306,37 @@ fn check_update_gradients(mode: Kernels, layer_norm: bool) {
 
 #[test]
 fn fused_update_gradients_match_autograd() {
-    check_update_gradients(Kernels::Fused, false);
+    check_update_gradients(Kernels::Fused, false, 0.0);
 }
 
 #[test]
 fn composite_update_gradients_match_autograd() {
-    check_update_gradients(Kernels::Composite, false);
+    check_update_gradients(Kernels::Composite, false, 0.0);
 }
 
 #[test]
 fn fused_update_gradients_match_autograd_with_critic_layer_norm() {
-    check_update_gradients(Kernels::Fused, true);
+    check_update_gradients(Kernels::Fused, true, 0.0);
 }
 
 #[test]
 fn composite_update_gradients_match_autograd_with_critic_layer_norm() {
-    check_update_gradients(Kernels::Composite, true);
+    check_update_gradients(Kernels::Composite, true, 0.0);
+}
+
+#[test]
+fn fused_update_gradients_match_autograd_with_demo_bc() {
+    check_update_gradients(Kernels::Fused, false, 2.5);
+}
+
+#[test]
+fn composite_update_gradients_match_autograd_with_demo_bc() {
+    check_update_gradients(Kernels::Composite, false, 2.5);
+}
+
+#[test]
+fn fused_update_gradients_match_autograd_with_demo_bc_and_critic_layer_norm() {
+    check_update_gradients(Kernels::Fused, true, 2.5);
 }
 
 /// A 2-observation, 1-action learner that never updates (learning_starts past the test).
@@ -574,4 +618,31 @@ fn demonstration_steps_survive_a_checkpoint() {
     assert_eq!(a.demo, b.demo);
     assert_eq!(a.demo_len(), 5);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn demo_bc_without_demonstration_rows_changes_nothing() {
+    // demo_ratio 0: no batch holds demonstrations, so demo_bc > 0 adds no term at all.
+    let run = |demo_bc: f64| {
+        let mut sac = demo_learner(1, 0.0, 8);
+        sac.config.demo_bc = demo_bc;
+        for t in 0..10 {
+            let (o, o2) = ([t as f32 * 0.1, 0.3], [t as f32 * 0.1 + 0.1, 0.3]);
+            sac.observe(&o, &[0.2], 1.0, &o2, false, false).unwrap();
+            sac.observe_demo(&o, &[-0.7], 0.5, &o2, false, false)
+                .unwrap();
+        }
+        for _ in 0..3 {
+            sac.update().unwrap();
+        }
+        assert_eq!(sac.ws.demo_rows, 0);
+        let weights = kernels::to_host(&sac.actor.flat_values().unwrap()).unwrap();
+        (weights, sac.stats().unwrap())
+    };
+    let (plain, plain_stats) = run(0.0);
+    let (with, with_stats) = run(3.0);
+    assert_eq!(plain, with);
+    assert_eq!(plain_stats.bc_loss, None);
+    assert_eq!(with_stats.bc_loss, Some(0.0));
+    assert_eq!(plain_stats.actor_loss, with_stats.actor_loss);
 }

@@ -31,6 +31,7 @@ pub fn sac_config(params: &Params) -> SacConfig {
             (Some(r), n) if n > 0 => r.value,
             _ => 0.0,
         },
+        demo_bc: 0.0,
     }
 }
 
