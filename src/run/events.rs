@@ -231,6 +231,8 @@ pub struct LearnerConfig {
     pub critic_layer_norm: bool,
     #[serde(default, skip_serializing_if = "is_zero")]
     pub demo_ratio: f64,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub demo_bc: f64,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -268,6 +270,7 @@ impl From<&SacConfig> for LearnerConfig {
             n_step: c.n_step,
             critic_layer_norm: c.critic_layer_norm,
             demo_ratio: c.demo_ratio,
+            demo_bc: c.demo_bc,
         }
     }
 }

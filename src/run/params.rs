@@ -31,7 +31,10 @@ pub fn sac_config(params: &Params) -> SacConfig {
             (Some(r), n) if n > 0 => r.value,
             _ => 0.0,
         },
-        demo_bc: 0.0,
+        demo_bc: match (&params.demo_bc, params.demos) {
+            (Some(b), n) if n > 0 => b.value,
+            _ => 0.0,
+        },
     }
 }
 
