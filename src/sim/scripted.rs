@@ -304,15 +304,9 @@ impl ScriptedController {
             }
             ActionMode::JointDeltas => {
                 for i in 0..FINGERS {
-                    let seed = [
-                        self.q_seed[3 * i],
-                        self.q_seed[3 * i + 1],
-                        self.q_seed[3 * i + 2],
-                    ];
-                    let sol = robot::solve_ik(i, self.tips_cmd[i], seed);
+                    let q = self.finger_ik(i);
                     for j in 0..3 {
-                        self.q_seed[3 * i + j] = sol.q[j];
-                        let x = (sol.q[j] - o.joint_positions[3 * i + j]) / (rate * dt);
+                        let x = (q[j] - o.joint_positions[3 * i + j]) / (rate * dt);
                         put(action, 3 * i + j, x);
                     }
                 }
@@ -672,19 +666,26 @@ impl ScriptedController {
         Some(cost)
     }
 
+    /// Finger `i`'s joint angles for its commanded fingertip position (inverse kinematics
+    /// seeded by, and updating, the last solution).
+    fn finger_ik(&mut self, i: usize) -> [f64; 3] {
+        let seed = [
+            self.q_seed[3 * i],
+            self.q_seed[3 * i + 1],
+            self.q_seed[3 * i + 2],
+        ];
+        let q = robot::solve_ik(i, self.tips_cmd[i], seed).q;
+        self.q_seed[3 * i..3 * i + 3].copy_from_slice(&q);
+        q
+    }
+
     fn write_action(&mut self, action: &mut [f32]) {
         for i in 0..FINGERS {
-            let seed = [
-                self.q_seed[3 * i],
-                self.q_seed[3 * i + 1],
-                self.q_seed[3 * i + 2],
-            ];
-            let sol = robot::solve_ik(i, self.tips_cmd[i], seed);
-            let hold = robot::gravity_torques(i, sol.q, 9.81);
+            let q = self.finger_ik(i);
+            let hold = robot::gravity_torques(i, q, 9.81);
             for j in 0..3 {
-                self.q_seed[3 * i + j] = sol.q[j];
                 // The PD settles where KP·(q* − q) balances gravity: aim past the IK angle.
-                let target = sol.q[j] - hold[j] / robot::KP[j];
+                let target = q[j] - hold[j] / robot::KP[j];
                 if let Some(a) = action.get_mut(3 * i + j) {
                     *a = robot::target_to_action(target, j) as f32;
                 }
