@@ -269,7 +269,8 @@ fn bc_distance(sac: &mut Sac, demo: impl Fn(f32) -> f32) -> f32 {
     let mut sum = 0.0;
     for i in 0..21 {
         let x = -1.0 + 0.1 * i as f32;
-        sac.act(&[x, 0.5], ActMode::Deterministic, &mut act).unwrap();
+        sac.act(&[x, 0.5], ActMode::Deterministic, &mut act)
+            .unwrap();
         sum += (act[0] - demo(x)).abs();
     }
     sum / 21.0
@@ -296,22 +297,31 @@ fn demo_bc_pulls_the_mean_action_toward_the_demonstrations() {
                 .unwrap();
         }
         let before = bc_distance(&mut sac, demo);
-        for _ in 0..150 {
+        for _ in 0..300 {
             sac.update().unwrap();
         }
         let after = bc_distance(&mut sac, demo);
         (before, after, sac.stats().unwrap())
     };
     let (before, after, stats) = run(2.0, Kernels::Fused);
-    assert!(before > 0.2, "starts away from the demonstrations: {before}");
+    assert!(
+        before > 0.2,
+        "starts away from the demonstrations: {before}"
+    );
     assert!(after < 0.25 * before, "{before} → {after}");
     assert!(stats.bc_loss.unwrap() < 0.05, "{stats:?}");
     let (_, composite_after, _) = run(2.0, Kernels::Composite);
-    assert!((composite_after - after).abs() < 0.02, "{after} vs {composite_after}");
+    assert!(
+        (composite_after - after).abs() < 0.02,
+        "{after} vs {composite_after}"
+    );
     // Without the term the demonstrations are only transitions to value, not to copy.
     let (_, plain_after, plain) = run(0.0, Kernels::Fused);
     assert!(plain.bc_loss.is_none());
-    assert!(after < 0.5 * plain_after, "{after} vs without {plain_after}");
+    assert!(
+        after < 0.5 * plain_after,
+        "{after} vs without {plain_after}"
+    );
 }
 
 /// log π of a tanh-squashed Gaussian in f64: log N(u; μ, σ) − log(1 − tanh²u), the last

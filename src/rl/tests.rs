@@ -265,10 +265,14 @@ fn check_update_gradients(mode: Kernels, layer_norm: bool, demo_bc: f64) {
         let head = mlp(&actor_p, &[&obs], 0, 1, layers, false).unwrap();
         let mu = head.narrow(0, 0, nd).unwrap().narrow(1, 0, a).unwrap();
         let demo_act = ws.act.narrow(0, 0, nd).unwrap();
-        let bc = ((mu.tanh().unwrap() - demo_act).unwrap().sqr().unwrap().sum_all())
+        let bc = ((mu.tanh().unwrap() - demo_act)
             .unwrap()
-            .affine(demo_bc / nd as f64, 0.0)
-            .unwrap();
+            .sqr()
+            .unwrap()
+            .sum_all())
+        .unwrap()
+        .affine(demo_bc / nd as f64, 0.0)
+        .unwrap();
         let ours = kernels::to_host(&ws.bc_loss).unwrap()[0];
         close("bc_loss", &[ours], &[bc.to_scalar::<f32>().unwrap()]);
         assert!(ours > 0.0);
