@@ -297,7 +297,7 @@ fn demo_bc_pulls_the_mean_action_toward_the_demonstrations() {
                 .unwrap();
         }
         let before = bc_distance(&mut sac, demo);
-        for _ in 0..150 {
+        for _ in 0..300 {
             sac.update().unwrap();
         }
         let after = bc_distance(&mut sac, demo);
