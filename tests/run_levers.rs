@@ -24,14 +24,12 @@ fn lever_plan() -> Plan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("curricula/lift_levers.kcac");
     let mut plan = compile_file(&path, Some("lift_demos_starts")).unwrap();
     plan.seeds = vec![7];
-    let st = &mut plan.stages[0];
     set_transition(
         &mut plan,
         0,
         kcac::plan::Transition::Episodes { episodes: 6 },
     );
     let p = &mut plan.stages[0].params;
-    let _ = st;
     p.demos = 2;
     p.hidden = vec![16];
     p.batch_size = 16;

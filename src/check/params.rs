@@ -147,7 +147,8 @@ impl Checker<'_> {
                 "demo_ratio" => set.demo_ratio.is_some(),
                 _ => set.demo_bc.is_some(),
             };
-            if !written || set.demos.is_some_and(|n| n > 0) {
+            let has_demos = set.demos.is_some_and(|n| n > 0);
+            if has_demos || !written {
                 continue;
             }
             if let Some(span) = at(key) {

@@ -21,6 +21,9 @@ use std::time::{SystemTime, UNIX_EPOCH};
 pub const FINISHED_KIND: &str = "finished";
 
 /// One event of a seed's run, tagged by its kind in the `event` field.
+// A stage start carries the learner's whole configuration; events are made a few times per
+// episode at most and written at once, so the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
