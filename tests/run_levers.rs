@@ -86,7 +86,7 @@ fn demonstrations_and_scripted_starts_count_every_step_and_resume_exactly() {
         "no scripted start in 6 episodes: {starts:?}"
     );
     assert!(
-        starts.iter().any(|&k| k == 0),
+        starts.contains(&0),
         "every episode started scripted: {starts:?}"
     );
     for (k, n) in starts.iter().zip(&steps) {
