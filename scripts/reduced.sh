@@ -60,7 +60,7 @@ main() {
             arm reduced.kcac d_grasp_lift
             arm reduced.kcac d_grasp_lift_rules ;;
         lift_levers)
-            for c in lift_starts lift_demos lift_demos_ln lift_held_demos pick_demos lift_held_demos_bc pick_demos_bc pick_demos_bc10 \
+            for c in lift_starts lift_demos lift_demos_ln lift_held_demos pick_demos lift_held_demos_bc pick_demos_bc pick_demos_bc10 pick_jitter_demos_bc \
                 lift_base lift_held lift_demos_starts lift_gated; do
                 arm lift_levers.kcac "$c"
             done ;;
