@@ -154,6 +154,8 @@ struct Ctx<'a> {
     act_dim: usize,
     plan_sha256: String,
     episodes_header: Vec<u8>,
+    /// Whether the episode log has the `start_step` column.
+    scripted_starts: bool,
     evals_header: Vec<u8>,
 }
 
@@ -188,6 +190,7 @@ pub fn run(
         act_dim,
         plan_sha256: files::sha256_hex(&plan_bytes),
         episodes_header: logs::plan_episodes_header(plan)?,
+        scripted_starts: logs::has_scripted_starts(plan),
         evals_header: logs::evals_header()?,
     };
 
@@ -876,7 +879,7 @@ impl<'a> Worker<'a> {
             learn_s: acc.learn_s,
             wall_s: wall_before + started.elapsed().as_secs_f64(),
             elapsed_s: self.elapsed(),
-            start_step: self.has_scripted_starts().then_some(start.unwrap_or(0)),
+            start_step: self.ctx.scripted_starts.then_some(start.unwrap_or(0)),
         }
         .record()?;
         self.episodes_log.append(&row)?;
@@ -927,16 +930,6 @@ impl<'a> Worker<'a> {
             });
         }
         Ok(())
-    }
-
-    /// Whether the plan's episode log has the `start_step` column.
-    fn has_scripted_starts(&self) -> bool {
-        self.ctx.plan.stages.iter().any(|s| {
-            s.params
-                .scripted_starts
-                .as_ref()
-                .is_some_and(|x| x.value > 0.0)
-        })
     }
 
     fn eval_due(&self, fired: &Option<Fired>) -> bool {

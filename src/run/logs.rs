@@ -282,13 +282,17 @@ pub fn episodes_header(basis: &[String]) -> Result<Vec<u8>, RunError> {
 
 /// The header of `episodes.csv` for `plan`.
 pub fn plan_episodes_header(plan: &crate::plan::Plan) -> Result<Vec<u8>, RunError> {
-    let starts = plan.stages.iter().any(|s| {
+    csv_line(episode_columns_for(&plan.basis, has_scripted_starts(plan)))
+}
+
+/// Whether any stage of `plan` has scripted starts (its episode log has `start_step`).
+pub fn has_scripted_starts(plan: &crate::plan::Plan) -> bool {
+    plan.stages.iter().any(|s| {
         s.params
             .scripted_starts
             .as_ref()
             .is_some_and(|x| x.value > 0.0)
-    });
-    csv_line(episode_columns_for(&plan.basis, starts))
+    })
 }
 
 pub fn evals_header() -> Result<Vec<u8>, RunError> {
