@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The reduced-scale reproduction of docs/results.md, every experiment in turn, resumable:
 # an interrupted run continues where it stopped (`kcacc run --resume`), a finished one is
-# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, lift_levers, a, b, c, d, b5,
+# skipped. Usage: scripts/reduced.sh [GROUP...] with groups ladder, levers, lift_levers, shaped, a, b, c, d, b5,
 # paper_bc (default: ladder a b c d b5). The levers are what chose the profile; b5 adds
 # seeds 3 and 4 to B/C's arms after b; paper_bc is the paper-shaped B and C, beyond this
 # budget. Runs go to runs/reduced/<curriculum>. JOBS seeds train at once (default 3).
@@ -64,6 +64,8 @@ main() {
                 lift_base lift_held lift_demos_starts lift_gated; do
                 arm lift_levers.kcac "$c"
             done ;;
+        shaped)
+            for c in lift_shaped lift_open lift_shaped_demos_bc; do arm shaped.kcac "$c"; done ;;
         paper_bc)
             # The paper-shaped B and C: not learnable at this budget (docs/results.md).
             arm reduced.kcac ladder_pick
@@ -72,7 +74,7 @@ main() {
             arm reduced.kcac c_pick_stack
             arm reduced.kcac c_grasp_pick_stack
             arm reduced.kcac c_rules ;;
-        *) echo "unknown group $g (ladder, levers, lift_levers, a, b, c, d, b5, paper_bc)" >&2; exit 2 ;;
+        *) echo "unknown group $g (ladder, levers, lift_levers, shaped, a, b, c, d, b5, paper_bc)" >&2; exit 2 ;;
         esac
     done
 }
