@@ -1,0 +1,72 @@
+#!/usr/bin/env python3
+"""Per-arm figures of shaped-reward runs (curricula/shaped.kcac), as docs/results.md reports them.
+
+For each run directory and seed: deterministic evaluations solved (of all) and the first
+solved one's env steps, training episodes solved, and two shares read off the reward's
+per-episode sums with the weights the run's own plan.json gives them:
+- grasped: the share of the episode's steps with the grasp bonus paid
+  (r_bonus / (w_bonus * reward_scale * steps)), so 1.0 = grasped at every step;
+- height: the episode's mean of the placing or height component over its steps (paid only
+  while grasped in the gated tasks), 1.0 = held at goal_2 for the whole episode.
+Both are the mean of the last 50 training episodes, and the height share's best episode.
+Scripted-start episodes count only their learner steps (as the logs do).
+
+    scripts/shaped_table.py runs/shaped/lift_height runs/shaped/lift_shaped ...
+"""
+import csv
+import json
+import os
+import sys
+
+SHAPING = ("height", "place")
+
+
+def weights(reward, out):
+    """Component -> weight, over every branch of the reward's gates."""
+    for item in reward:
+        if item["kind"] == "term":
+            out[item["component"]] = item["weight"]
+        else:
+            weights(item["then"], out)
+            weights(item.get("otherwise", []), out)
+    return out
+
+
+def share(row, component, w, scale):
+    value = float(row.get("r_" + component) or 0)
+    return value / (w * scale * int(row["steps"])) if w else 0.0
+
+
+def main():
+    print("| arm | seed | evals solved | first solved eval (steps) | training episodes solved "
+          "| grasped, last 50 | height, last 50 | best height |")
+    print("|---|---|---|---|---|---|---|---|")
+    for run in sys.argv[1:]:
+        plan = json.load(open(os.path.join(run, "plan.json")))
+        tasks = {t["name"]: t for t in plan["tasks"]}
+        for name in sorted(os.listdir(run)):
+            d = os.path.join(run, name)
+            if not (name.startswith("seed_") and os.path.isdir(d)):
+                continue
+            eps = list(csv.DictReader(open(os.path.join(d, "episodes.csv"))))
+            evs = list(csv.DictReader(open(os.path.join(d, "evals.csv"))))
+            if not eps:
+                continue
+            task = tasks[eps[-1]["task"]]
+            w = weights(task["reward"], {})
+            scale = task["reward_scale"]
+            shaping = next((c for c in SHAPING if c in w), None)
+            solved = [r for r in evs if float(r["success"]) > 0.9]
+            first = solved[0]["env_steps"] if solved else "—"
+            last = eps[-50:]
+            grasped = sum(share(r, "bonus", w.get("bonus"), scale) for r in last) / len(last)
+            heights = [share(r, shaping, w.get(shaping), scale) for r in eps] if shaping else [0.0]
+            height = sum(heights[-50:]) / len(heights[-50:])
+            train = sum(float(r["success"]) > 0.9 for r in eps)
+            arm = os.path.basename(run.rstrip("/"))
+            print(f"| {arm} | {name[5:]} | {len(solved)} of {len(evs)} | {first} | {train} of {len(eps)} "
+                  f"| {grasped:.2f} | {height:.3f} | {max(heights):.3f} |")
+
+
+if __name__ == "__main__":
+    main()
