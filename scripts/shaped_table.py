@@ -6,7 +6,7 @@ solved one's env steps, training episodes solved, and two shares read off the re
 per-episode sums with the weights the run's own plan.json gives them:
 - grasped: the share of the episode's steps with the grasp bonus paid
   (r_bonus / (w_bonus * reward_scale * steps)), so 1.0 = grasped at every step;
-- height: the episode's mean of the placing or height component over its steps (paid only
+- height: the episode's mean of the height, rise or placing component over its steps (paid only
   while grasped in the gated tasks), 1.0 = held at goal_2 for the whole episode.
 Both are the mean of the last 50 training episodes, and the height share's best episode.
 Scripted-start episodes count only their learner steps (as the logs do).
@@ -18,7 +18,7 @@ import json
 import os
 import sys
 
-SHAPING = ("height", "place")
+SHAPING = ("height", "rise", "place")
 
 
 def weights(reward, out):
