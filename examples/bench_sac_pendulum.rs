@@ -63,7 +63,7 @@ struct RunResult {
 }
 
 fn run(seed: u64, steps: usize, every: usize, episodes: u64) -> RunResult {
-    let cfg = SacConfig::default();
+    let cfg = SacConfig::sb3();
     let mut sac = Sac::new(3, 1, &cfg, seed, &Device::Cpu).unwrap();
     let mut env = Pendulum::new();
     let (mut obs, mut next, mut act) = ([0f32; 3], [0f32; 3], [0f32; 1]);

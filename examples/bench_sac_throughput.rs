@@ -99,7 +99,7 @@ fn learner(obs: usize, batch: usize, kernels: Kernels, layer_norm: bool) -> Sac 
         learning_starts: usize::MAX,
         hidden: HIDDEN.to_vec(),
         critic_layer_norm: layer_norm,
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     let mut sac = Sac::new(obs, ACT, &cfg, 0, &Device::Cpu).unwrap();
     sac.set_kernels(kernels);

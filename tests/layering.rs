@@ -16,15 +16,15 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("vocab", &["num"]),
     ("syntax", &["num"]),
     ("reward", &["num"]),
-    ("sim", &["env", "num", "reward"]),
-    ("rl", &["env", "num", "atomic"]),
+    ("sim", &["env", "num", "vocab", "reward"]),
+    ("rl", &["env", "num", "vocab", "atomic"]),
     // The pipeline.
-    ("check", &["num", "vocab", "syntax", "reward", "sim"]),
+    ("check", &["num", "vocab", "syntax", "reward"]),
     ("analysis", &["num", "vocab", "reward", "check"]),
     (
         "plan",
         &[
-            "num", "vocab", "text", "syntax", "reward", "sim", "check", "analysis",
+            "num", "vocab", "text", "syntax", "reward", "check", "analysis",
         ],
     ),
     (

@@ -262,7 +262,7 @@ fn bad_input_is_one_clear_line_and_leaves_nothing_behind() {
     use kcac::rl::{Sac, SacConfig};
     let config = SacConfig {
         hidden: vec![16],
-        ..Default::default()
+        ..SacConfig::sb3()
     };
     let small = dir.path().join("small.safetensors");
     Sac::new(3, 1, &config, 7, &candle_core::Device::Cpu)
@@ -358,7 +358,7 @@ fn a_report_draws_each_finished_stage_and_notes_one_it_cannot_draw() {
     // Stage 1 with a policy of the task's sizes, stage 2 with one for another network.
     let config = SacConfig {
         hidden: vec![16],
-        ..Default::default()
+        ..SacConfig::sb3()
     };
     let cpu = candle_core::Device::Cpu;
     for (stage, (obs, act)) in [("stage_1_reach", (84, 9)), ("stage_2_lift", (3, 1))] {

@@ -14,7 +14,7 @@ fn small_config() -> SacConfig {
         buffer_size: 5_000,
         learning_starts: 50,
         hidden: vec![32, 32],
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     }
 }
 
@@ -821,7 +821,7 @@ fn learns_to_reach_a_target_on_several_seeds() {
         learning_starts: 100,
         hidden: vec![32, 32],
         gamma: 0.9,
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     for seed in 0..3 {
         let mut sac = Sac::new(2, 1, &cfg, seed, &Device::Cpu).unwrap();
@@ -1007,7 +1007,7 @@ fn learns_to_reach_a_target_with_critic_layer_norm() {
         hidden: vec![32, 32],
         gamma: 0.9,
         critic_layer_norm: true,
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     for seed in 0..2 {
         let mut sac = Sac::new(2, 1, &cfg, seed, &Device::Cpu).unwrap();
@@ -1033,7 +1033,7 @@ fn learns_to_reach_a_target_with_demonstrations() {
         hidden: vec![32, 32],
         gamma: 0.9,
         demo_ratio: 0.5,
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     let mut sac = Sac::new(2, 1, &cfg, 0, &Device::Cpu).unwrap();
     let mut env = PointReach::new();

@@ -158,7 +158,7 @@ fn a_trained_policy_runs_from_its_weights_file_and_wrong_files_are_refused() {
     let plan = plan_file(&dir);
     let config = SacConfig {
         hidden: vec![16],
-        ..Default::default()
+        ..SacConfig::sb3()
     };
     let cpu = candle_core::Device::Cpu;
     let stage = dir.path().join("stage_1_stack");

@@ -93,7 +93,7 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     (
         "kcac::params::duplicate_key",
-        "a params set (or the scene) sets a key twice",
+        "a params set sets a key twice",
     ),
     (
         "kcac::params::value",
@@ -106,6 +106,10 @@ pub const CODES: &[(&str, &str)] = &[
     (
         "kcac::scene::unknown_key",
         "the scene has an unknown setting",
+    ),
+    (
+        "kcac::scene::duplicate_key",
+        "the scene sets a setting twice",
     ),
     (
         "kcac::scene::action",

@@ -15,9 +15,10 @@ use crate::num::Num;
 use crate::reward::{self, Entity};
 use crate::syntax::Span;
 /// The shared vocabulary where the model means exactly the same.
+pub use crate::vocab::keys::builtin_default;
 pub use crate::vocab::{
-    Cmp, EntCoef, Evaluation, Metric, Params, Reduce, Script, SimilarityMetric, TargetEntropy,
-    Transfer,
+    ActionMode, Cmp, EntCoef, Evaluation, Metric, Params, Reduce, Script, SimilarityMetric,
+    TargetEntropy, Transfer,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -105,7 +106,7 @@ pub struct Scene {
     /// Physics steps per control step (default 3, the benchmark baselines': 83.3 Hz).
     pub skip_frame: u32,
     /// What the policy's actions command (default: the benchmark's joint positions).
-    pub action: crate::sim::ActionMode,
+    pub action: ActionMode,
     /// `action_rate` as written (a delta mode's largest change per second).
     pub action_rate: Option<Num>,
     /// Where the `scene` block was written; `None` when the defaults apply.
@@ -117,7 +118,7 @@ impl Default for Scene {
         Scene {
             physics_hz: 250,
             skip_frame: 3,
-            action: crate::sim::ActionMode::JointPositions,
+            action: ActionMode::JointPositions,
             action_rate: None,
             loc: None,
         }
@@ -282,7 +283,7 @@ fn seconds_to_steps(seconds: f64, scene: &Scene) -> u64 {
 }
 
 /// `params name { ... }`: only the keys written are set; [`ParamSet::resolve`] fills the
-/// rest from [`builtin_default`]. `ent_coef auto` without a start value is stored as
+/// rest from [`builtin_default`] (the defaults of the key table, `vocab::keys`). `ent_coef auto` without a start value is stored as
 /// Stable-Baselines' start, 1.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ParamSet {
@@ -309,37 +310,6 @@ pub struct ParamSet {
     /// Each written key with where it was written, in source order.
     pub keys: Vec<(String, Loc)>,
     pub loc: Loc,
-}
-
-fn num(text: &str) -> Num {
-    Num::parse(text).expect("built-in default literals are valid numbers")
-}
-
-/// The built-in default: the benchmark's SAC baseline (CausalWorld `reproduce_experiments.py`,
-/// Stable-Baselines SAC): lr 1e-4, tau 1e-3, fixed ent_coef 1e-3, batch 256, buffer 1e6,
-/// gamma 0.95, learning_starts 1000, train_freq 1, gradient_steps 1, MLP [256, 256].
-pub fn builtin_default() -> Params {
-    Params {
-        name: "default".to_string(),
-        learning_rate: num("1e-4"),
-        tau: num("1e-3"),
-        gamma: num("0.95"),
-        ent_coef: EntCoef::Fixed { value: num("1e-3") },
-        target_entropy: TargetEntropy::Auto,
-        batch_size: 256,
-        buffer_size: 1_000_000,
-        learning_starts: 1000,
-        train_freq: 1,
-        gradient_steps: 1,
-        hidden: vec![256, 256],
-        n_step: 1,
-        critic_layer_norm: false,
-        script: None,
-        demos: 0,
-        demo_ratio: None,
-        demo_bc: None,
-        scripted_starts: None,
-    }
 }
 
 impl ParamSet {
@@ -382,7 +352,7 @@ impl ParamSet {
             demo_ratio: match (self.demos.unwrap_or(0), &self.demo_ratio) {
                 (0, _) => None,
                 (_, Some(r)) => Some(r.clone()),
-                (_, None) => Some(num(crate::vocab::DEMO_RATIO_DEFAULT)),
+                (_, None) => Some(crate::vocab::keys::demo_ratio_default()),
             },
             demo_bc: self.demo_bc.clone().filter(|b| b.value > 0.0),
             scripted_starts: self.scripted_starts.clone().filter(|s| s.value > 0.0),

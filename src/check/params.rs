@@ -1,39 +1,84 @@
-//! `params` sets (known keys, value kinds and ranges) and the `scene` block.
+//! `params` sets and the `scene` block: each key, the kind of its value, its range and its
+//! default come from the one key table (`vocab::keys`); this file reads a written value
+//! against its key's row and puts it into the model.
 
 use super::checker::{did_you_mean, Checker};
 use super::diagnostic::Label;
-use super::model::{self, EntCoef, Script, TargetEntropy};
-use crate::sim::ActionMode;
-use crate::syntax::ast::{self, NumLit, ParamValue};
+use super::model::{self, ActionMode, EntCoef, Script, TargetEntropy};
+use crate::num::Num;
+use crate::syntax::ast::{self, ParamValue};
 use crate::syntax::Span;
+use crate::vocab::keys::{self, Kind, Param, SceneKey, Spec, PARAMS, SCENE};
 
-pub(crate) const PARAM_KEYS: [&str; 18] = [
-    "learning_rate",
-    "tau",
-    "gamma",
-    "ent_coef",
-    "target_entropy",
-    "batch_size",
-    "buffer_size",
-    "learning_starts",
-    "train_freq",
-    "gradient_steps",
-    "hidden",
-    "n_step",
-    "critic_layer_norm",
-    "script",
-    "demos",
-    "demo_ratio",
-    "demo_bc",
-    "scripted_starts",
-];
+/// A written value of the kind its key takes, in range.
+enum Value {
+    Num(Num),
+    Whole(u64),
+    Bool(bool),
+    Word(String),
+    Widths(Vec<u32>),
+    /// `auto`, or `auto x`.
+    Auto(Option<Num>),
+}
 
-const SCENE_KEYS: [&str; 4] = ["physics_hz", "skip_frame", "action", "action_rate"];
+impl Value {
+    fn num(self) -> Option<Num> {
+        match self {
+            Value::Num(n) => Some(n),
+            _ => None,
+        }
+    }
 
-/// A whole number in `lo..=hi`, or `None`.
-fn whole(n: &NumLit, lo: f64, hi: f64) -> Option<u64> {
-    let v = n.num.value;
-    (v.fract() == 0.0 && v >= lo && v <= hi).then_some(v as u64)
+    fn whole(self) -> Option<u64> {
+        match self {
+            Value::Whole(n) => Some(n),
+            _ => None,
+        }
+    }
+
+    /// A whole number for a `u32` field (the table's ranges keep every one in `u32`).
+    fn count(self) -> Option<u32> {
+        self.whole().and_then(|n| u32::try_from(n).ok())
+    }
+}
+
+/// The words of the key table that say where a key's value is wrong.
+struct Block {
+    unknown_code: &'static str,
+    duplicate_code: &'static str,
+    /// `parameter`, `scene setting`.
+    noun: &'static str,
+    /// `a parameter`, `a setting` (the unknown key's label).
+    label: &'static str,
+    /// How the help lists the keys (`the keys are a, b, c`).
+    list: String,
+    keys: Vec<&'static str>,
+}
+
+impl Block {
+    fn params() -> Block {
+        let keys = keys::keys(&PARAMS);
+        Block {
+            unknown_code: "kcac::params::unknown_key",
+            duplicate_code: "kcac::params::duplicate_key",
+            noun: "parameter",
+            label: "not a parameter",
+            list: format!("keys are {}", keys.join(", ")),
+            keys,
+        }
+    }
+
+    fn scene() -> Block {
+        let keys = keys::keys(&SCENE);
+        Block {
+            unknown_code: "kcac::scene::unknown_key",
+            duplicate_code: "kcac::scene::duplicate_key",
+            noun: "scene setting",
+            label: "not a setting",
+            list: format!("settings are {}", keys::and_list(&keys)),
+            keys,
+        }
+    }
 }
 
 impl Checker<'_> {
@@ -53,68 +98,150 @@ impl Checker<'_> {
         );
     }
 
-    /// A number in range, or an error at it with `what` as the message.
-    fn number_in(
+    /// The spec of the key written at `key_span`, or an unknown-key error; `None` also for
+    /// a key already set (a duplicate-key error).
+    fn known_key<K: Copy>(
         &mut self,
+        block: &Block,
+        table: &'static [Spec<K>],
         file: usize,
         key: &str,
-        v: &ParamValue,
-        ok: impl Fn(f64) -> bool,
-        what: &str,
-    ) -> Option<crate::num::Num> {
-        match v {
-            ParamValue::Number(n) if ok(n.num.value) => Some(n.num.clone()),
-            ParamValue::Number(n) => {
-                self.range(
-                    file,
-                    n.span,
-                    &format!("`{key}` {what}, found {}", n.num.text),
-                );
-                None
-            }
-            other => {
-                self.value_kind(file, key, other, "a number");
-                None
-            }
+        key_span: Span,
+        seen: &mut Vec<(&'static str, Span)>,
+    ) -> Option<&'static Spec<K>> {
+        let Some(spec) = keys::find(table, key) else {
+            let help = match did_you_mean(key, &block.keys) {
+                Some(s) => format!("did you mean `{s}`? The {}", block.list),
+                None => format!("the {}", block.list),
+            };
+            self.error(
+                block.unknown_code,
+                file,
+                key_span,
+                format!("unknown {} `{key}`", block.noun),
+                block.label,
+            )
+            .help = Some(help);
+            return None;
+        };
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == spec.key) {
+            let first = *first;
+            self.error(
+                block.duplicate_code,
+                file,
+                key_span,
+                format!("`{key}` is set twice"),
+                "set again here",
+            )
+            .secondary
+            .push(Label {
+                span: first,
+                text: "first set here".into(),
+            });
+            return None;
         }
+        seen.push((spec.key, key_span));
+        Some(spec)
     }
 
-    /// A count that fits the learner's `u32` fields: a whole number from `lo` up.
-    fn count_from(&mut self, file: usize, key: &str, v: &ParamValue, lo: u32) -> Option<u32> {
-        self.whole_in(
-            file,
-            key,
-            v,
-            lo as f64,
-            u32::MAX as f64,
-            &format!("must be a whole number ≥ {lo}"),
-        )
-        .map(|x| x as u32)
-    }
-
-    fn whole_in(
+    /// `v` read as the key's kind and checked against its range, or an error at it.
+    /// `word_code`: the code for a word that is not one of the key's words.
+    fn value(
         &mut self,
         file: usize,
         key: &str,
+        kind: Kind,
         v: &ParamValue,
-        lo: f64,
-        hi: f64,
-        what: &str,
-    ) -> Option<u64> {
-        match v {
-            ParamValue::Number(n) => match whole(n, lo, hi) {
-                Some(x) => Some(x),
-                None => {
+        word_code: &'static str,
+    ) -> Option<Value> {
+        let range_err = |c: &mut Self, n: &ast::NumLit| {
+            if let Some(what) = kind.refusal(key, n.num.value, &n.num.text) {
+                c.range(file, n.span, &what);
+            }
+        };
+        match (kind, v) {
+            (Kind::Number(_) | Kind::NumberOrAuto { .. }, ParamValue::Number(n)) => {
+                if kind.admits(n.num.value) {
+                    return Some(Value::Num(n.num.clone()));
+                }
+                range_err(self, n);
+                None
+            }
+            (Kind::Whole(w), ParamValue::Number(n)) => {
+                if w.contains(n.num.value) {
+                    return Some(Value::Whole(n.num.value as u64));
+                }
+                range_err(self, n);
+                None
+            }
+            (Kind::Bool, ParamValue::Word(w)) if w.name == "true" || w.name == "false" => {
+                Some(Value::Bool(w.name == "true"))
+            }
+            (
+                Kind::Word {
+                    words,
+                    a_noun,
+                    noun,
+                    plural,
+                },
+                ParamValue::Word(w),
+            ) => {
+                if words.contains(&w.name.as_str()) {
+                    return Some(Value::Word(w.name.clone()));
+                }
+                let list = words.join(", ");
+                let help = match did_you_mean(&w.name, words) {
+                    Some(k) => format!("did you mean `{k}`? The {plural} are {list}"),
+                    None => format!("the {plural} are {list}"),
+                };
+                self.error(
+                    word_code,
+                    file,
+                    w.span,
+                    format!("unknown {noun} `{}`", w.name),
+                    format!("not {a_noun}"),
+                )
+                .help = Some(help);
+                None
+            }
+            (Kind::Widths(w), ParamValue::List { items, span }) => {
+                if items.is_empty() {
                     self.range(
                         file,
-                        n.span,
-                        &format!("`{key}` {what}, found {}", n.num.text),
+                        *span,
+                        &format!("`{key}` lists at least one layer width"),
                     );
-                    None
+                    return None;
                 }
-            },
-            other => {
-                self.value_kind(file, key, other, "a whole number");
+                let mut widths = Vec::new();
+                for n in items {
+                    if w.contains(n.num.value) {
+                        widths.push(n.num.value as u32);
+                    } else {
+                        range_err(self, n);
+                    }
+                }
+                (widths.len() == items.len()).then_some(Value::Widths(widths))
+            }
+            (Kind::NumberOrAuto { .. }, ParamValue::Auto { init: None, .. }) => {
+                Some(Value::Auto(None))
+            }
+            (
+                Kind::NumberOrAuto {
+                    auto_init: true, ..
+                },
+                ParamValue::Auto { init: Some(n), .. },
+            ) => {
+                if kind.admits(n.num.value) {
+                    return Some(Value::Auto(Some(n.num.clone())));
+                }
+                if let Some(what) = kind.init_refusal(key, n.num.value, &n.num.text) {
+                    self.range(file, n.span, &what);
+                }
+                None
+            }
+            _ => {
+                self.value_kind(file, key, v, &kind.wanted());
                 None
             }
         }
@@ -139,7 +266,10 @@ impl Checker<'_> {
                         .to_string(),
                     "no `script` in this set",
                 )
-                .help = Some("add `script grasp`, `script lift` or `script stack`".into());
+                .help = Some(format!("add {}", {
+                    let each = Script::NAMES.map(|n| format!("`script {n}`"));
+                    keys::or_list(&each.each_ref().map(String::as_str))
+                }));
             }
         }
         for key in ["demo_ratio", "demo_bc"] {
@@ -167,6 +297,7 @@ impl Checker<'_> {
     }
 
     pub(crate) fn params_pass(&mut self) -> Vec<model::ParamSet> {
+        let block = Block::params();
         let mut out = Vec::new();
         for i in 0..self.params.len() {
             let d = self.params[i];
@@ -174,268 +305,76 @@ impl Checker<'_> {
             let mut set = model::ParamSet {
                 name: d.node.name.name.clone(),
                 doc: d.item.doc.clone(),
-                learning_rate: None,
-                tau: None,
-                gamma: None,
-                ent_coef: None,
-                target_entropy: None,
-                batch_size: None,
-                buffer_size: None,
-                learning_starts: None,
-                train_freq: None,
-                gradient_steps: None,
-                hidden: None,
-                n_step: None,
-                critic_layer_norm: None,
-                script: None,
-                demos: None,
-                demo_ratio: None,
-                demo_bc: None,
-                scripted_starts: None,
-                keys: Vec::new(),
                 loc: self.loc(file, d.node.name.span),
+                ..model::ParamSet::default()
             };
-            let mut seen: Vec<(&str, Span)> = Vec::new();
+            let mut seen: Vec<(&'static str, Span)> = Vec::new();
             let mut batch_at = None;
             let mut buffer_at = None;
             for e in &d.node.entries {
                 let key = e.key.name.as_str();
-                if !PARAM_KEYS.contains(&key) {
-                    let help = match did_you_mean(key, &PARAM_KEYS) {
-                        Some(s) => {
-                            format!("did you mean `{s}`? The keys are {}", PARAM_KEYS.join(", "))
-                        }
-                        None => format!("the keys are {}", PARAM_KEYS.join(", ")),
-                    };
-                    self.error(
-                        "kcac::params::unknown_key",
-                        file,
-                        e.key.span,
-                        format!("unknown parameter `{key}`"),
-                        "not a parameter",
-                    )
-                    .help = Some(help);
+                let Some(spec) = self.known_key(&block, &PARAMS, file, key, e.key.span, &mut seen)
+                else {
                     continue;
-                }
-                if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
-                    let first = *first;
-                    self.error(
-                        "kcac::params::duplicate_key",
-                        file,
-                        e.key.span,
-                        format!("`{key}` is set twice"),
-                        "set again here",
-                    )
-                    .secondary
-                    .push(Label {
-                        span: first,
-                        text: "first set here".into(),
-                    });
-                    continue;
-                }
-                seen.push((key, e.key.span));
+                };
                 set.keys.push((key.to_string(), self.loc(file, e.span)));
                 let v = &e.value;
-                match key {
-                    "learning_rate" => {
-                        set.learning_rate =
-                            self.number_in(file, key, v, |x| x > 0.0, "must be greater than 0")
-                    }
-                    "tau" => {
-                        set.tau = self.number_in(
-                            file,
-                            key,
-                            v,
-                            |x| x > 0.0 && x <= 1.0,
-                            "must be in (0, 1]",
-                        )
-                    }
-                    "gamma" => {
-                        set.gamma = self.number_in(
-                            file,
-                            key,
-                            v,
-                            |x| x > 0.0 && x < 1.0,
-                            "must be in (0, 1)",
-                        )
-                    }
-                    "ent_coef" => {
-                        set.ent_coef = match v {
+                let Some(value) = self.value(file, key, spec.kind, v, "kcac::params::value") else {
+                    continue;
+                };
+                match spec.which {
+                    Param::LearningRate => set.learning_rate = value.num(),
+                    Param::Tau => set.tau = value.num(),
+                    Param::Gamma => set.gamma = value.num(),
+                    Param::EntCoef => {
+                        set.ent_coef = match value {
+                            Value::Num(value) => Some(EntCoef::Fixed { value }),
                             // Stable-Baselines' `auto` starts the learned coefficient at 1.
-                            ParamValue::Auto { init: None, .. } => Some(EntCoef::Auto {
-                                init: crate::num::Num::parse("1").expect("a valid literal"),
+                            Value::Auto(init) => Some(EntCoef::Auto {
+                                init: init
+                                    .unwrap_or_else(|| Num::parse("1").expect("a valid literal")),
                             }),
-                            ParamValue::Auto { init: Some(n), .. } if n.num.value > 0.0 => {
-                                Some(EntCoef::Auto {
-                                    init: n.num.clone(),
-                                })
-                            }
-                            ParamValue::Auto { init: Some(n), .. } => {
-                                self.range(
-                                    file,
-                                    n.span,
-                                    &format!(
-                                        "the initial `ent_coef` must be greater than 0, found {}",
-                                        n.num.text
-                                    ),
-                                );
-                                None
-                            }
-                            ParamValue::List { .. } | ParamValue::Word(_) => {
-                                self.value_kind(
-                                    file,
-                                    key,
-                                    v,
-                                    "a number, `auto` or `auto <initial value>`",
-                                );
-                                None
-                            }
-                            ParamValue::Number(_) => self
-                                .number_in(file, key, v, |x| x > 0.0, "must be greater than 0")
-                                .map(|value| EntCoef::Fixed { value }),
+                            _ => None,
                         }
                     }
-                    "target_entropy" => {
-                        set.target_entropy = match v {
-                            ParamValue::Auto { init: None, .. } => Some(TargetEntropy::Auto),
-                            ParamValue::Number(n) => Some(TargetEntropy::Value {
-                                value: n.num.clone(),
-                            }),
-                            _ => {
-                                self.value_kind(file, key, v, "`auto` or a number");
-                                None
-                            }
+                    Param::TargetEntropy => {
+                        set.target_entropy = match value {
+                            Value::Num(value) => Some(TargetEntropy::Value { value }),
+                            Value::Auto(_) => Some(TargetEntropy::Auto),
+                            _ => None,
                         }
                     }
-                    "batch_size" => {
-                        set.batch_size = self.count_from(file, key, v, 1);
+                    Param::BatchSize => {
+                        set.batch_size = value.count();
                         batch_at = Some(v.span());
                     }
-                    "buffer_size" => {
-                        set.buffer_size = self.whole_in(
-                            file,
-                            key,
-                            v,
-                            1.0,
-                            9.007_199_254_740_992e15,
-                            "must be a whole number ≥ 1",
-                        );
+                    Param::BufferSize => {
+                        set.buffer_size = value.whole();
                         buffer_at = Some(v.span());
                     }
-                    "learning_starts" => set.learning_starts = self.count_from(file, key, v, 0),
-                    "train_freq" => set.train_freq = self.count_from(file, key, v, 1),
-                    "gradient_steps" => set.gradient_steps = self.count_from(file, key, v, 1),
-                    "n_step" => {
-                        set.n_step = self.count_from(file, key, v, 1);
-                        if set.n_step.is_some_and(|n| n > 1000) {
-                            self.range(file, v.span(), "`n_step` must lie in 1..=1000");
-                            set.n_step = None;
+                    Param::LearningStarts => set.learning_starts = value.count(),
+                    Param::TrainFreq => set.train_freq = value.count(),
+                    Param::GradientSteps => set.gradient_steps = value.count(),
+                    Param::Hidden => {
+                        if let Value::Widths(w) = value {
+                            set.hidden = Some(w);
                         }
                     }
-                    "critic_layer_norm" => {
-                        set.critic_layer_norm = match v {
-                            ParamValue::Word(w) if w.name == "true" => Some(true),
-                            ParamValue::Word(w) if w.name == "false" => Some(false),
-                            _ => {
-                                self.value_kind(file, key, v, "`true` or `false`");
-                                None
-                            }
+                    Param::NStep => set.n_step = value.count(),
+                    Param::CriticLayerNorm => {
+                        if let Value::Bool(b) = value {
+                            set.critic_layer_norm = Some(b);
                         }
                     }
-                    "script" => {
-                        set.script = match v {
-                            ParamValue::Word(w) => match Script::from_name(&w.name) {
-                                Some(s) => Some(s),
-                                None => {
-                                    let names: Vec<&str> =
-                                        Script::ALL.iter().map(|s| s.as_str()).collect();
-                                    self.error(
-                                        "kcac::params::value",
-                                        file,
-                                        w.span,
-                                        format!("there is no scripted job `{}`", w.name),
-                                        "not a scripted job",
-                                    )
-                                    .help =
-                                        Some(format!("the scripted jobs are {}", names.join(", ")));
-                                    None
-                                }
-                            },
-                            _ => {
-                                self.value_kind(
-                                    file,
-                                    key,
-                                    v,
-                                    "a scripted job: grasp, lift or stack",
-                                );
-                                None
-                            }
+                    Param::Script => {
+                        if let Value::Word(w) = value {
+                            set.script = Script::from_name(&w);
                         }
                     }
-                    "demos" => set.demos = self.count_from(file, key, v, 0),
-                    "demo_ratio" => {
-                        set.demo_ratio = self.number_in(
-                            file,
-                            key,
-                            v,
-                            |x| (0.0..=1.0).contains(&x),
-                            "must be in [0, 1]",
-                        )
-                    }
-                    "demo_bc" => {
-                        set.demo_bc = self.number_in(
-                            file,
-                            key,
-                            v,
-                            |x| x >= 0.0 && x.is_finite(),
-                            "must be ≥ 0",
-                        )
-                    }
-                    "scripted_starts" => {
-                        set.scripted_starts = self.number_in(
-                            file,
-                            key,
-                            v,
-                            |x| (0.0..=1.0).contains(&x),
-                            "must be in [0, 1]",
-                        )
-                    }
-                    _ => {
-                        set.hidden = match v {
-                            ParamValue::List { items, span } => {
-                                if items.is_empty() {
-                                    self.range(
-                                        file,
-                                        *span,
-                                        "`hidden` lists at least one layer width",
-                                    );
-                                    None
-                                } else {
-                                    let mut widths = Vec::new();
-                                    for n in items {
-                                        match whole(n, 1.0, 65536.0) {
-                                            Some(w) => widths.push(w as u32),
-                                            None => self.range(
-                                                file,
-                                                n.span,
-                                                &format!("a layer width is a whole number in 1..=65536, found {}", n.num.text),
-                                            ),
-                                        }
-                                    }
-                                    (widths.len() == items.len()).then_some(widths)
-                                }
-                            }
-                            _ => {
-                                self.value_kind(
-                                    file,
-                                    key,
-                                    v,
-                                    "a list of layer widths, e.g. `[256, 256]`",
-                                );
-                                None
-                            }
-                        }
-                    }
+                    Param::Demos => set.demos = value.count(),
+                    Param::DemoRatio => set.demo_ratio = value.num(),
+                    Param::DemoBc => set.demo_bc = value.num(),
+                    Param::ScriptedStarts => set.scripted_starts = value.num(),
                 }
             }
             self.levers_need_script(file, &set, &seen);
@@ -490,125 +429,35 @@ impl Checker<'_> {
             return scene;
         };
         scene.loc = Some(self.loc(d.file, d.node.keyword));
-        let mut seen: Vec<(&str, Span)> = Vec::new();
+        let block = Block::scene();
+        let mut seen: Vec<(&'static str, Span)> = Vec::new();
         let mut rate_at: Option<Span> = None;
         for s in &d.node.settings {
             let key = s.key.name.as_str();
-            if !SCENE_KEYS.contains(&key) {
-                let help = match did_you_mean(key, &SCENE_KEYS) {
-                    Some(k) => {
-                        format!("did you mean `{k}`? The settings are physics_hz, skip_frame, action and action_rate")
-                    }
-                    None => {
-                        "the settings are physics_hz, skip_frame, action and action_rate".into()
-                    }
-                };
-                self.error(
-                    "kcac::scene::unknown_key",
-                    d.file,
-                    s.key.span,
-                    format!("unknown scene setting `{key}`"),
-                    "not a setting",
-                )
-                .help = Some(help);
+            let Some(spec) = self.known_key(&block, &SCENE, d.file, key, s.key.span, &mut seen)
+            else {
                 continue;
-            }
-            if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
-                let first = *first;
-                self.error(
-                    "kcac::params::duplicate_key",
-                    d.file,
-                    s.key.span,
-                    format!("`{key}` is set twice"),
-                    "set again here",
-                )
-                .secondary
-                .push(Label {
-                    span: first,
-                    text: "first set here".into(),
-                });
+            };
+            // A setting's value is a number or a word: the params' reading of either.
+            let v = match &s.value {
+                ast::SettingValue::Number(n) => ParamValue::Number(n.clone()),
+                ast::SettingValue::Word(w) => ParamValue::Word(w.clone()),
+            };
+            let Some(value) = self.value(d.file, key, spec.kind, &v, "kcac::scene::action") else {
                 continue;
-            }
-            seen.push((key, s.key.span));
-            let modes: Vec<&str> = ActionMode::ALL.iter().map(|m| m.as_str()).collect();
-            let value = match (&s.value, key) {
-                (ast::SettingValue::Word(w), "action") => {
-                    match ActionMode::from_name(&w.name) {
-                        Some(m) => scene.action = m,
-                        None => {
-                            let list = modes.join(", ");
-                            let help = match did_you_mean(&w.name, &modes) {
-                                Some(k) => format!("did you mean `{k}`? The modes are {list}"),
-                                None => format!("the modes are {list}"),
-                            };
-                            self.error(
-                                "kcac::scene::action",
-                                d.file,
-                                w.span,
-                                format!("unknown action mode `{}`", w.name),
-                                "not an action mode",
-                            )
-                            .help = Some(help);
-                        }
-                    }
-                    continue;
-                }
-                (ast::SettingValue::Number(n), "action") => {
-                    self.error(
-                        "kcac::params::value",
-                        d.file,
-                        n.span,
-                        format!("`action` is a mode name, found the number {}", n.num.text),
-                        "a number",
-                    )
-                    .help = Some(format!("the modes are {}", modes.join(", ")));
-                    continue;
-                }
-                (ast::SettingValue::Word(w), _) => {
-                    self.error(
-                        "kcac::params::value",
-                        d.file,
-                        w.span,
-                        format!("`{key}` is a whole number, found `{}`", w.name),
-                        "not a number",
-                    )
-                    .help = Some(format!(
-                        "e.g. `{key} {}`",
-                        if key == "physics_hz" { 250 } else { 10 }
-                    ));
-                    continue;
-                }
-                (ast::SettingValue::Number(n), "action_rate") => {
-                    if n.num.value > 0.0 && n.num.value <= 100.0 {
-                        scene.action_rate = Some(n.num.clone());
-                        rate_at = Some(n.span);
-                    } else {
-                        self.range(
-                            d.file,
-                            n.span,
-                            &format!(
-                                "`action_rate` is a number in (0, 100], found {}",
-                                n.num.text
-                            ),
-                        );
-                    }
-                    continue;
-                }
-                (ast::SettingValue::Number(n), _) => n,
             };
-            let (hi, what) = if key == "physics_hz" {
-                (100_000.0, "in 1..=100000")
-            } else {
-                (1000.0, "in 1..=1000")
-            };
-            match whole(value, 1.0, hi) {
-                Some(v) if key == "physics_hz" => scene.physics_hz = v as u32,
-                Some(v) => scene.skip_frame = v as u32,
-                None => self.range(
-                    d.file,
-                    value.span,
-                    &format!("`{key}` is a whole number {what}, found {}", value.num.text),
-                ),
+            match spec.which {
+                SceneKey::PhysicsHz => scene.physics_hz = value.count().unwrap_or(scene.physics_hz),
+                SceneKey::SkipFrame => scene.skip_frame = value.count().unwrap_or(scene.skip_frame),
+                SceneKey::Action => {
+                    if let Value::Word(w) = value {
+                        scene.action = ActionMode::from_name(&w).unwrap_or_default();
+                    }
+                }
+                SceneKey::ActionRate => {
+                    scene.action_rate = value.num();
+                    rate_at = Some(v.span());
+                }
             }
         }
         if let (Some(span), false) = (rate_at, scene.action.is_delta()) {

@@ -1,10 +1,12 @@
 //! Completion: what may come at the cursor, judged from the tokens before it (so it works
 //! on a half-written file) — declared names of the kind the keyword before wants, params
-//! keys inside a `params` block, scene settings inside `scene`, and in expressions the
+//! keys inside a `params` block, scene settings inside `scene` (both from the key table,
+//! `vocab::keys`), and in expressions the
 //! components, entities and built-in functions with their signatures.
 
 use super::symbols::{SymKind, Symbols};
 use crate::fmt::lex::{self, Kind, Tok};
+use crate::vocab::keys::{PARAMS, SCENE};
 use lsp_types::{CompletionItem, CompletionItemKind, Documentation, InsertTextFormat};
 
 /// The built-in functions: name, signature, what it computes. (Kept equal to the
@@ -54,68 +56,6 @@ pub const ENTITIES: &[(&str, &str)] = &[
     ("joint_pos", "the nine joint positions"),
     ("joint_vel", "the nine joint velocities"),
     ("time", "seconds since the episode began"),
-];
-
-/// Params keys with what they set (docs/language.md, "params").
-pub const PARAM_KEYS: &[(&str, &str)] = &[
-    (
-        "learning_rate",
-        "the Adam learning rate of actor and critics",
-    ),
-    ("tau", "the target networks' soft-update rate"),
-    ("gamma", "the discount factor"),
-    (
-        "ent_coef",
-        "the entropy coefficient: a number, or `auto` / `auto 0.1` (learned)",
-    ),
-    (
-        "target_entropy",
-        "the entropy target of a learned coefficient: `auto` or a number",
-    ),
-    ("batch_size", "transitions per gradient step"),
-    ("buffer_size", "replay buffer capacity"),
-    (
-        "learning_starts",
-        "environment steps before the first update",
-    ),
-    ("train_freq", "environment steps between updates"),
-    ("gradient_steps", "gradient steps per update"),
-    ("hidden", "hidden layer widths, e.g. [256, 256]"),
-    ("n_step", "n-step returns (1: plain TD)"),
-    (
-        "critic_layer_norm",
-        "`true`: LayerNorm in the critics' hidden layers (RLPD)",
-    ),
-    (
-        "script",
-        "the scripted job demos and scripted starts come from: grasp, lift, stack",
-    ),
-    (
-        "demos",
-        "episodes of the script put into a demonstration buffer at the stage's start",
-    ),
-    (
-        "demo_ratio",
-        "the share of every batch drawn from demonstrations",
-    ),
-    (
-        "demo_bc",
-        "the weight of a behaviour-cloning term on the demonstrations in the actor's loss",
-    ),
-    (
-        "scripted_starts",
-        "the share of training episodes that start along a scripted episode",
-    ),
-];
-
-pub const SCENE_KEYS: &[(&str, &str)] = &[
-    ("physics_hz", "physics steps per second"),
-    ("skip_frame", "physics steps per control step"),
-    (
-        "action",
-        "what the actions command: joint_positions, joint_deltas, tip_positions, tip_deltas",
-    ),
-    ("action_rate", "a delta mode's largest change per second"),
 ];
 
 const TOP_KEYWORDS: &[&str] = &[
@@ -271,14 +211,14 @@ pub fn complete(text: &str, offset: usize, syms: &Symbols) -> Vec<CompletionItem
     match ctx {
         Context::Name(kind) => names(syms, kind, &mut out),
         Context::ParamKey => {
-            for (k, d) in PARAM_KEYS {
-                out.push(item(k, CompletionItemKind::PROPERTY, d));
+            for spec in &PARAMS {
+                out.push(item(spec.key, CompletionItemKind::PROPERTY, spec.meaning));
             }
             keywords(&["auto"], &mut out);
         }
         Context::SceneKey => {
-            for (k, d) in SCENE_KEYS {
-                out.push(item(k, CompletionItemKind::PROPERTY, d));
+            for spec in &SCENE {
+                out.push(item(spec.key, CompletionItemKind::PROPERTY, spec.meaning));
             }
         }
         Context::Expr => {
@@ -349,7 +289,7 @@ mod tests {
         let mine: Vec<String> = BUILTINS.iter().map(|b| b.0.to_string()).collect();
         assert_eq!(mine, builtins);
         let keys = help_list("params p { zzzzzz 1 }\n", "the keys are ");
-        let mine: Vec<String> = PARAM_KEYS.iter().map(|k| k.0.to_string()).collect();
+        let mine: Vec<String> = PARAMS.iter().map(|k| k.key.to_string()).collect();
         assert_eq!(mine, keys);
         // Each signature has the arity the checker wants.
         for (name, sig, _) in BUILTINS {

@@ -3,9 +3,10 @@
 //! vector, similarity to every other task, a params set's resolved values, a stage's
 //! length and params with the rule arm that chose them).
 
-use super::complete::{BUILTINS, ENTITIES, PARAM_KEYS, SCENE_KEYS};
+use super::complete::{BUILTINS, ENTITIES};
 use super::index::Facts;
 use super::symbols::{effective_reward, SymKind, Symbols};
+use crate::vocab::keys::{self, Kind, Spec, PARAMS, SCENE};
 use std::fmt::Write;
 
 fn code(s: &mut String, text: &str) {
@@ -161,11 +162,26 @@ pub fn for_word(word: &str) -> Option<String> {
     if let Some((_, d)) = ENTITIES.iter().find(|e| e.0 == word) {
         return Some(format!("**entity** `{word}`\n\n{d}"));
     }
-    if let Some((_, d)) = PARAM_KEYS.iter().find(|e| e.0 == word) {
-        return Some(format!("**params key** `{word}`\n\n{d}"));
+    if let Some(spec) = keys::find(&PARAMS, word) {
+        return Some(key_hover("params key", spec));
     }
-    if let Some((_, d)) = SCENE_KEYS.iter().find(|e| e.0 == word) {
-        return Some(format!("**scene setting** `{word}`\n\n{d}"));
+    if let Some(spec) = keys::find(&SCENE, word) {
+        return Some(key_hover("scene setting", spec));
     }
     None
+}
+
+/// A key's row of the table: what it sets, what it takes and its default.
+fn key_hover<K>(what: &str, spec: &Spec<K>) -> String {
+    let range = match spec.kind {
+        Kind::Bool | Kind::Word { .. } => String::new(),
+        k => format!(", range {}", k.notation()),
+    };
+    format!(
+        "**{what}** `{}`\n\n{}\n\ntakes {}{range}; default {}",
+        spec.key,
+        spec.meaning,
+        spec.kind.wanted(),
+        spec.default.text()
+    )
 }

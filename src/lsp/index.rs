@@ -7,7 +7,7 @@
 
 use crate::analysis::Metric;
 use crate::check::Diagnostic;
-use crate::plan::explain::{origin_text, transition_text};
+use crate::plan::explain::origin_text;
 use crate::plan::{check_and_schedule_source, Compilation, Plan};
 use std::collections::HashMap;
 use std::path::Path;
@@ -104,48 +104,14 @@ impl Checked {
 }
 
 /// A resolved params set as (key, value as the language writes it, filled from the
-/// built-in default), in the plan's field order.
+/// built-in default), in the key table's order; the levers a set leaves off are not listed.
 fn params_rows(p: &crate::vocab::Params, filled: &[&str]) -> Vec<(String, String, bool)> {
-    use serde_json::value::RawValue;
-    use serde_json::Value;
-    // Numbers keep their written text in the plan's serialization (`1e-5`).
-    let text = serde_json::to_string(p).unwrap_or_default();
-    let raw: std::collections::BTreeMap<String, Box<RawValue>> =
-        serde_json::from_str(&text).unwrap_or_default();
-    let order: Vec<String> = match serde_json::from_str::<Value>(&text) {
-        Ok(Value::Object(m)) => m.keys().cloned().collect(),
-        _ => Vec::new(),
-    };
-    order
-        .into_iter()
-        .filter(|k| k != "name")
-        .filter_map(|k| {
-            let r = raw.get(&k)?.get();
-            let shown = match serde_json::from_str::<
-                std::collections::BTreeMap<String, Box<RawValue>>,
-            >(r)
-            {
-                // `{"mode": "auto", "init": 0.1}` → `auto 0.1`; `{"mode": "fixed", "value": 1e-3}` → `1e-3`.
-                Ok(m) => {
-                    let mode = m.get("mode").map(|v| v.get().trim_matches('"').to_string());
-                    let rest: Vec<&str> = m
-                        .iter()
-                        .filter(|(k, _)| k.as_str() != "mode")
-                        .map(|(_, v)| v.get())
-                        .collect();
-                    match mode.as_deref() {
-                        Some("auto") | None => std::iter::once("auto")
-                            .filter(|_| mode.is_some())
-                            .chain(rest)
-                            .collect::<Vec<_>>()
-                            .join(" "),
-                        Some(_) => rest.join(" "),
-                    }
-                }
-                Err(_) => r.trim_matches('"').to_string(),
-            };
-            let was_filled = filled.contains(&k.as_str());
-            Some((k, shown, was_filled))
+    use crate::vocab::keys::{value_text, PARAMS};
+    PARAMS
+        .iter()
+        .filter_map(|spec| {
+            let shown = value_text(p, spec.which)?;
+            Some((spec.key.to_string(), shown, filled.contains(&spec.key)))
         })
         .collect()
 }
@@ -159,7 +125,7 @@ fn stage_facts(
     for (k, s) in p.stages.iter().enumerate() {
         // The words `kcacc explain` uses, so that the editor and the terminal agree.
         let root = files.first().map_or(p.source.file.as_str(), String::as_str);
-        let length = transition_text(&s.transition);
+        let length = s.transition.describe();
         let why = (s.provenance.iter())
             .map(|pv| {
                 let filled = if pv.filled_from_default.is_empty() {

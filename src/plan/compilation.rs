@@ -11,7 +11,7 @@ use super::ir::{
 use crate::analysis::schedule::{curriculum_metric, schedule, ScheduleContext, ScheduleError};
 use crate::analysis::similarity::{self, Metric, TaskVectors};
 use crate::check::model::{self as m, Curriculum, Loc, Program};
-use crate::sim::ActionMode;
+use crate::vocab::ActionMode;
 use sha2::{Digest, Sha256};
 
 /// A checked program with what its plans record about their source: the root file as given,

@@ -1,31 +1,12 @@
 //! The plan for people: `kcacc explain` (one row per stage, then the why of every value)
 //! and `kcacc similarity` (presence vectors and the similarity matrix, as a table or JSON).
 
-use super::ir::{EntCoef, Origin, Plan, Provenance, Stage, TargetEntropy, Transfer, Transition};
+use super::ir::{Origin, Params, Plan, Provenance, Stage, Transfer};
 use super::write::value_to_json;
 use crate::analysis::similarity::{Metric, TaskVectors};
 use crate::text::aligned_table;
+use crate::vocab::keys::{self, Param, PARAMS};
 use std::fmt::Write as _;
-
-/// A stage's length: `120 episodes`, or `until success >= 0.8 over 10, at most 500 episodes`.
-pub fn transition_text(t: &Transition) -> String {
-    match t {
-        Transition::Episodes { episodes } => format!("{episodes} episodes"),
-        Transition::Metric {
-            metric,
-            cmp,
-            threshold,
-            window,
-            at_most,
-        } => {
-            let (m, c) = (metric.as_str(), cmp.symbol());
-            format!(
-                "until {m} {c} {} over {window}, at most {at_most} episodes",
-                threshold.text
-            )
-        }
-    }
-}
 
 fn fmt_transfer(t: &Transfer) -> String {
     let parts: Vec<&str> = [
@@ -96,11 +77,23 @@ pub fn origin_text(st: &Stage, p: &Provenance, root: &str) -> String {
     }
 }
 
-fn fmt_ent(e: &EntCoef) -> String {
-    match e {
-        EntCoef::Fixed { value } => value.text.clone(),
-        EntCoef::Auto { init } => format!("auto (from {})", init.text),
-    }
+/// A stage's parameters, every value the plan writes in the key table's order:
+/// `learning_rate 1e-4, tau 1e-3, ..., hidden [256, 256]`, then the levers a set turns on.
+fn params_line(p: &Params) -> String {
+    let parts: Vec<String> = PARAMS
+        .iter()
+        .filter_map(|spec| {
+            let value = keys::value_text(p, spec.which)?;
+            // The two counts keep the short names `explain` has always printed.
+            let label = match spec.which {
+                Param::BatchSize => "batch",
+                Param::BufferSize => "buffer",
+                _ => spec.key,
+            };
+            Some(format!("{label} {value}"))
+        })
+        .collect();
+    parts.join(", ")
 }
 
 /// The plan for people: one row per stage, then the why of every value.
@@ -148,7 +141,7 @@ pub fn explain(plan: &Plan) -> String {
             vec![
                 (i + 1).to_string(),
                 st.task.clone(),
-                transition_text(&st.transition),
+                st.transition.describe(),
                 format!("{}", st.max_steps),
                 st.params.name.clone(),
                 next_sim,
@@ -180,53 +173,7 @@ pub fn explain(plan: &Plan) -> String {
                 );
             }
         }
-        let p = &st.params;
-        let te = match &p.target_entropy {
-            TargetEntropy::Auto => "auto".to_string(),
-            TargetEntropy::Value { value } => value.text.clone(),
-        };
-        let hidden: Vec<String> = p.hidden.iter().map(u32::to_string).collect();
-        let _ = writeln!(
-            s,
-            "          learning_rate {}, tau {}, gamma {}, ent_coef {}, target_entropy {te}, batch {}, buffer {}, \
-             learning_starts {}, train_freq {}, gradient_steps {}, hidden [{}]",
-            p.learning_rate.text,
-            p.tau.text,
-            p.gamma.text,
-            fmt_ent(&p.ent_coef),
-            p.batch_size,
-            p.buffer_size,
-            p.learning_starts,
-            p.train_freq,
-            p.gradient_steps,
-            hidden.join(", ")
-        );
-        if p.n_step != 1 {
-            let _ = writeln!(s, "          n_step {}", p.n_step);
-        }
-        if p.critic_layer_norm {
-            let _ = writeln!(s, "          critic_layer_norm true");
-        }
-        if let Some(script) = p.script {
-            let mut levers = vec![format!("script {}", script.as_str())];
-            if p.demos > 0 {
-                let ratio = p.demo_ratio.as_ref().map_or("?", |r| r.text.as_str());
-                levers.push(format!(
-                    "demos {} (a {ratio} share of every batch)",
-                    p.demos
-                ));
-                if let Some(bc) = &p.demo_bc {
-                    levers.push(format!("demo_bc {} (behaviour cloning on them)", bc.text));
-                }
-            }
-            if let Some(starts) = &p.scripted_starts {
-                levers.push(format!(
-                    "scripted_starts {} (of the training episodes)",
-                    starts.text
-                ));
-            }
-            let _ = writeln!(s, "          {}", levers.join(", "));
-        }
+        let _ = writeln!(s, "          {}", params_line(&st.params));
         if i > 0 {
             let _ = writeln!(s, "  transfer {}", fmt_transfer(&st.transfer));
         }

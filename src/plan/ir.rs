@@ -10,7 +10,7 @@
 
 use crate::num::Num;
 use crate::reward::{Entity, Expr, RewardItem};
-pub use crate::sim::ActionMode;
+pub use crate::vocab::ActionMode;
 pub use crate::vocab::{
     Cmp, EntCoef, Evaluation, Metric, Origin, Params, Provenance, Reduce, Script, Stage,
     TargetEntropy, Transfer, Transition,

@@ -770,32 +770,9 @@ impl Validator {
     }
 
     fn params(&mut self, prm: &Params, p: JsonPath) {
-        let pos = |n: &crate::num::Num| n.value > 0.0;
-        if !pos(&prm.learning_rate) {
-            self.bad(p.key("learning_rate"), "learning_rate must be positive");
-        }
-        if !(pos(&prm.tau) && prm.tau.value <= 1.0) {
-            self.bad(p.key("tau"), "tau must be in (0, 1]");
-        }
-        if !(pos(&prm.gamma) && prm.gamma.value <= 1.0) {
-            self.bad(p.key("gamma"), "gamma must be in (0, 1]");
-        }
-        match &prm.ent_coef {
-            EntCoef::Fixed { value } | EntCoef::Auto { init: value } => {
-                if value.value < 0.0 {
-                    self.bad(p.key("ent_coef"), "ent_coef must not be negative");
-                }
-            }
-        }
-        for (key, v) in [
-            ("batch_size", prm.batch_size),
-            ("train_freq", prm.train_freq),
-            ("gradient_steps", prm.gradient_steps),
-            ("n_step", prm.n_step),
-        ] {
-            if v == 0 {
-                self.bad(p.key(key), format!("{key} must be at least 1"));
-            }
+        // Each value against its key's row of the table, in the checker's words.
+        for (param, message) in crate::vocab::keys::refusals(prm) {
+            self.bad(p.key(param.key()), message);
         }
         if prm.buffer_size < u64::from(prm.batch_size) {
             self.bad(
@@ -804,24 +781,6 @@ impl Validator {
                     "buffer_size {} is smaller than batch_size {}",
                     prm.buffer_size, prm.batch_size
                 ),
-            );
-        }
-        let share =
-            |n: &Option<crate::num::Num>| n.as_ref().is_none_or(|n| (0.0..=1.0).contains(&n.value));
-        if !share(&prm.demo_ratio) {
-            self.bad(p.key("demo_ratio"), "demo_ratio must be in [0, 1]");
-        }
-        if prm
-            .demo_bc
-            .as_ref()
-            .is_some_and(|b| !(b.value >= 0.0 && b.value.is_finite()))
-        {
-            self.bad(p.key("demo_bc"), "demo_bc must be a number ≥ 0");
-        }
-        if !share(&prm.scripted_starts) {
-            self.bad(
-                p.key("scripted_starts"),
-                "scripted_starts must be in [0, 1]",
             );
         }
         let starts = prm.scripted_starts.as_ref().is_some_and(|s| s.value > 0.0);
@@ -833,12 +792,6 @@ impl Validator {
         }
         if prm.demos > 0 && prm.demo_ratio.is_none() {
             self.bad(p.key("demo_ratio"), "demos need a demo_ratio");
-        }
-        if prm.hidden.is_empty() || prm.hidden.contains(&0) {
-            self.bad(
-                p.key("hidden"),
-                "hidden needs at least one layer, each at least 1 wide",
-            );
         }
     }
 }

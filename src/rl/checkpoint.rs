@@ -412,7 +412,7 @@ impl Sac {
         let config = super::SacConfig {
             hidden,
             critic_layer_norm,
-            ..Default::default()
+            ..super::SacConfig::sb3()
         };
         let mut sac = Sac::new(size("obs_dim")?, size("act_dim")?, &config, 0, device)?;
         sac.load_weight_tensors(&loaded)?;

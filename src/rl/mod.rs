@@ -28,7 +28,8 @@ pub enum EntCoefConfig {
     Auto { init: f64 },
 }
 
-/// Every SAC hyper-parameter a stage can set (the paper's Table 2 plus SB3's defaults).
+/// Every SAC hyper-parameter a stage can set (the paper's Table 2). Ranges: the key table's
+/// (`vocab::keys`), checked by [`Sac::new`] and [`Sac::switch_stage`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SacConfig {
     /// One learning rate for actor, critics and α (as SB3).
@@ -80,9 +81,12 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
-impl Default for SacConfig {
-    /// Stable-Baselines3's SAC defaults.
-    fn default() -> Self {
+impl SacConfig {
+    /// Stable-Baselines3's SAC settings (learning rate 3e-4, tau 0.005, gamma 0.99, learned
+    /// α from 1, learning_starts 100): the reference the learner is measured and tested
+    /// against (docs/learner.md). Not kcac's default: a stage's configuration always comes
+    /// from its plan's parameters, whose defaults are the key table's (`vocab::keys`).
+    pub fn sb3() -> Self {
         SacConfig {
             learning_rate: 3e-4,
             tau: 0.005,

@@ -163,60 +163,44 @@ pub struct Sac {
     pub(crate) act_ws: ActWs,
 }
 
+/// The configuration against the key table's ranges (`vocab::keys`): the learner refuses
+/// what the language refuses, in the same words.
 pub(crate) fn validate_config(c: &SacConfig) -> Result<()> {
+    use crate::vocab::keys::Param;
     let bad = |what: String| Err(RlError::InvalidConfig { what });
-    if !(c.learning_rate.is_finite() && c.learning_rate > 0.0) {
-        return bad(format!(
-            "learning_rate must be positive, got {}",
-            c.learning_rate
-        ));
-    }
-    if !(0.0..=1.0).contains(&c.tau) {
-        return bad(format!("tau must lie in [0, 1], got {}", c.tau));
-    }
-    if !(0.0..=1.0).contains(&c.gamma) {
-        return bad(format!("gamma must lie in [0, 1], got {}", c.gamma));
-    }
-    match c.ent_coef {
-        EntCoefConfig::Fixed(a) if !(a.is_finite() && a >= 0.0) => {
-            return bad(format!("a fixed ent_coef must be finite and ≥ 0, got {a}"))
-        }
-        EntCoefConfig::Auto { init } if !(init.is_finite() && init > 0.0) => {
-            return bad(format!("ent_coef auto init must be positive, got {init}"))
-        }
-        _ => {}
-    }
-    if let Some(h) = c.target_entropy {
-        if !h.is_finite() {
-            return bad(format!("target_entropy must be finite, got {h}"));
+    let counts = [
+        (Param::BatchSize, c.batch_size),
+        (Param::BufferSize, c.buffer_size),
+        (Param::LearningStarts, c.learning_starts),
+        (Param::TrainFreq, c.train_freq),
+        (Param::GradientSteps, c.gradient_steps),
+        (Param::NStep, c.n_step),
+    ];
+    let numbers = [
+        (Param::LearningRate, c.learning_rate),
+        (Param::Tau, c.tau),
+        (Param::Gamma, c.gamma),
+        (Param::DemoRatio, c.demo_ratio),
+        (Param::DemoBc, c.demo_bc),
+    ]
+    .into_iter()
+    .chain(counts.map(|(p, n)| (p, n as f64)))
+    .chain(c.target_entropy.map(|h| (Param::TargetEntropy, h)))
+    .chain(c.hidden.iter().map(|&w| (Param::Hidden, w as f64)));
+    for (param, x) in numbers {
+        if let Some(what) = param.refusal(x) {
+            return bad(what);
         }
     }
-    for (name, v) in [
-        ("batch_size", c.batch_size),
-        ("buffer_size", c.buffer_size),
-        ("train_freq", c.train_freq),
-    ] {
-        if v == 0 {
-            return bad(format!("{name} must be at least 1"));
-        }
+    let ent_coef = match c.ent_coef {
+        EntCoefConfig::Fixed(a) => Param::EntCoef.refusal(a),
+        EntCoefConfig::Auto { init } => Param::EntCoef.init_refusal(init, &init.to_string()),
+    };
+    if let Some(what) = ent_coef {
+        return bad(what);
     }
-    if !(c.demo_ratio.is_finite() && (0.0..=1.0).contains(&c.demo_ratio)) {
-        return bad(format!(
-            "demo_ratio must lie in [0, 1], got {}",
-            c.demo_ratio
-        ));
-    }
-    if !(c.demo_bc.is_finite() && c.demo_bc >= 0.0) {
-        return bad(format!("demo_bc must be finite and ≥ 0, got {}", c.demo_bc));
-    }
-    if !(1..=1000).contains(&c.n_step) {
-        return bad(format!("n_step must lie in 1..=1000, got {}", c.n_step));
-    }
-    if c.hidden.contains(&0) {
-        return bad(format!(
-            "hidden layer widths must be at least 1, got {:?}",
-            c.hidden
-        ));
+    if c.hidden.is_empty() {
+        return bad("`hidden` lists at least one layer width".into());
     }
     Ok(())
 }

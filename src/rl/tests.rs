@@ -118,7 +118,7 @@ fn check_update_gradients(mode: Kernels, layer_norm: bool, demo_bc: f64) {
         hidden: vec![5, 4],
         ent_coef: EntCoefConfig::Auto { init: 0.7 },
         critic_layer_norm: layer_norm,
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     let (o, a) = (3, 2);
     let mut sac = Sac::new(o, a, &cfg, 17, &Device::Cpu).unwrap();
@@ -352,7 +352,7 @@ fn nstep_learner(n_step: usize, gamma: f64) -> Sac {
         buffer_size: 64,
         learning_starts: 1000,
         hidden: vec![4],
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     Sac::new(2, 1, &config, 7, &Device::Cpu).unwrap()
 }
@@ -453,7 +453,7 @@ fn demo_learner(n_step: usize, demo_ratio: f64, batch_size: usize) -> Sac {
         learning_starts: 1000,
         hidden: vec![4],
         demo_ratio,
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     Sac::new(2, 1, &config, 7, &Device::Cpu).unwrap()
 }

@@ -18,69 +18,13 @@
 //! the robot still instead of letting it sag.
 
 use super::robot::{self, FINGERS, JOINTS, JOINTS_PER_FINGER};
-use serde::{Deserialize, Serialize};
 
-/// How an action maps to joint targets (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ActionMode {
-    /// Absolute joint targets over the action range (the benchmark's mode).
-    #[default]
-    JointPositions,
-    JointDeltas,
-    TipPositions,
-    TipDeltas,
-}
+pub use crate::vocab::{ActionMode, JOINT_DELTA_RATE, TIP_SPEED};
 
-/// Default largest joint-target change per second in `joint_deltas` (rad/s).
-pub const JOINT_DELTA_RATE: f64 = 3.0;
-/// Default largest fingertip-target change per second and axis in `tip_deltas` (m/s).
-pub const TIP_SPEED: f64 = 0.5;
 /// The box `tip_positions` maps [-1, 1]³ onto, per finger (observation frame, m).
 pub const TIP_BOX_LOW: [f64; 3] = [-0.2, -0.2, 0.0];
 pub const TIP_BOX_HIGH: [f64; 3] = [0.2, 0.2, 0.3];
 const GRAVITY: f64 = 9.81;
-
-impl ActionMode {
-    pub const ALL: [ActionMode; 4] = [
-        ActionMode::JointPositions,
-        ActionMode::JointDeltas,
-        ActionMode::TipPositions,
-        ActionMode::TipDeltas,
-    ];
-
-    /// The name as the language and the plan write it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ActionMode::JointPositions => "joint_positions",
-            ActionMode::JointDeltas => "joint_deltas",
-            ActionMode::TipPositions => "tip_positions",
-            ActionMode::TipDeltas => "tip_deltas",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<ActionMode> {
-        ActionMode::ALL.into_iter().find(|m| m.as_str() == name)
-    }
-
-    pub fn is_default(&self) -> bool {
-        *self == ActionMode::JointPositions
-    }
-
-    /// Whether the mode commands changes (and so has a rate).
-    pub fn is_delta(self) -> bool {
-        matches!(self, ActionMode::JointDeltas | ActionMode::TipDeltas)
-    }
-
-    /// The default rate of a delta mode: rad/s for `joint_deltas`, m/s for `tip_deltas`.
-    pub fn default_rate(self) -> Option<f64> {
-        match self {
-            ActionMode::JointDeltas => Some(JOINT_DELTA_RATE),
-            ActionMode::TipDeltas => Some(TIP_SPEED),
-            _ => None,
-        }
-    }
-}
 
 /// The joint targets that `action` (9 values, clipped to [-1, 1]) commands in `mode`, from
 /// the measured joint angles `q` (rad) and fingertip centres `tips` (m), `dt` seconds per
@@ -216,13 +160,5 @@ mod tests {
                 assert!((t[3 * i + j] - (sol.q[j] - hold[j] / robot::KP[j])).abs() < 1e-9);
             }
         }
-    }
-
-    #[test]
-    fn names_round_trip() {
-        for m in ActionMode::ALL {
-            assert_eq!(ActionMode::from_name(m.as_str()), Some(m));
-        }
-        assert_eq!(ActionMode::from_name("joint"), None);
     }
 }

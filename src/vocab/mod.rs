@@ -1,7 +1,8 @@
 //! The words every phase after `syntax` shares: how a stage ends and what it reports
 //! (`Transition`, `Metric`, `Cmp`, `Reduce`), learning parameters (`Params`, `EntCoef`,
-//! `TargetEntropy`), what crosses a stage boundary (`Transfer`), evaluation, and a stage with
-//! its provenance. A leaf: it imports nothing of the pipeline, so `check`, `analysis`,
+//! `TargetEntropy`) and the one table of params and scene keys with their kinds, ranges
+//! and defaults ([`keys`]), the action modes ([`ActionMode`]), what crosses a stage boundary
+//! (`Transfer`), evaluation, and a stage with its provenance. A leaf: it imports nothing of the pipeline, so `check`, `analysis`,
 //! `plan`, `run` and `report` can all name these without importing one another.
 //!
 //! Serialisation is the plan's (`docs/plan.md`): these types are written into plans as they
@@ -9,6 +10,11 @@
 
 use crate::num::Num;
 use serde::{Deserialize, Serialize};
+
+mod action;
+pub mod keys;
+
+pub use action::{ActionMode, JOINT_DELTA_RATE, TIP_SPEED};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -50,6 +56,28 @@ pub enum Transition {
         window: u32,
         at_most: u32,
     },
+}
+
+impl Transition {
+    /// A stage's length in words, the one wording `explain`, the editor's hover and the
+    /// report use: `120 episodes`, or `until success >= 0.8 over 10, at most 500 episodes`.
+    pub fn describe(&self) -> String {
+        match self {
+            Transition::Episodes { episodes } => format!("{episodes} episodes"),
+            Transition::Metric {
+                metric,
+                cmp,
+                threshold,
+                window,
+                at_most,
+            } => format!(
+                "until {} {} {} over {window}, at most {at_most} episodes",
+                metric.as_str(),
+                cmp.symbol(),
+                threshold.text
+            ),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -168,7 +196,14 @@ pub enum Script {
 impl Script {
     pub const ALL: [Script; 3] = [Script::Grasp, Script::Lift, Script::Stack];
 
-    pub fn as_str(self) -> &'static str {
+    /// The names of [`Script::ALL`], in order.
+    pub const NAMES: [&'static str; 3] = [
+        Script::ALL[0].as_str(),
+        Script::ALL[1].as_str(),
+        Script::ALL[2].as_str(),
+    ];
+
+    pub const fn as_str(self) -> &'static str {
         match self {
             Script::Grasp => "grasp",
             Script::Lift => "lift",
@@ -180,9 +215,6 @@ impl Script {
         Script::ALL.into_iter().find(|s| s.as_str() == name)
     }
 }
-
-/// The default share of a batch drawn from demonstrations: RLPD's symmetric sampling.
-pub const DEMO_RATIO_DEFAULT: &str = "0.5";
 
 /// (`Deserialize`: by hand in `plan::tagged`, keeping written numbers.)
 #[derive(Debug, Clone, PartialEq, Serialize)]
