@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq)]
 pub struct StageInfo {
     pub task: String,
-    /// `for 60 episodes`, `until success >= 0.9 over 50 episodes, at most 2500`.
+    /// `60 episodes`, `until success >= 0.9 over 50, at most 2500 episodes`
+    /// ([`Transition::describe`], as `kcacc explain` writes it).
     pub transition: String,
     /// The window of a metric transition on success (used as the report's default window).
     pub success_window: Option<u32>,
@@ -190,24 +191,15 @@ pub fn read_run(dir: &Path) -> Result<RunData, ReportError> {
 }
 
 fn stage_info(s: &Stage) -> StageInfo {
-    let (transition, success_window) = match &s.transition {
-        Transition::Episodes { episodes } => (format!("for {episodes} episodes"), None),
+    let success_window = match &s.transition {
         Transition::Metric {
-            metric,
-            cmp,
-            threshold,
+            metric: crate::plan::Metric::Success,
             window,
-            at_most,
-        } => (
-            format!(
-                "until {} {} {} over {window} episodes, at most {at_most}",
-                metric.as_str(),
-                cmp.symbol(),
-                threshold.value
-            ),
-            (*metric == crate::plan::Metric::Success).then_some(*window),
-        ),
+            ..
+        } => Some(*window),
+        _ => None,
     };
+    let transition = s.transition.describe();
     StageInfo {
         task: s.task.clone(),
         transition,

@@ -433,7 +433,7 @@ pub fn markdown(
         let stages: Vec<String> = run
             .stages
             .iter()
-            .map(|st| format!("{} {} ({})", st.task, st.transition, st.params))
+            .map(|st| format!("{}, {} ({})", st.task, st.transition, st.params))
             .collect();
         let _ = writeln!(md, "Stages: {}.\n", stages.join(" → "));
         if !run.missing_seeds.is_empty() {
