@@ -9,29 +9,23 @@ mean return of the last 50 episodes.
 
     scripts/lever_table.py runs/levers/lift_demos runs/levers/pick_demos ...
 """
-import csv
 import os
 import sys
+
+from seed_logs import seed_logs
 
 
 def main():
     print("| arm | seed | evals solved | training episodes solved | highest lift at an episode's end | best success value | return, last 50 |")
     print("|---|---|---|---|---|---|---|")
     for run in sys.argv[1:]:
-        for name in sorted(os.listdir(run)):
-            d = os.path.join(run, name)
-            if not (name.startswith("seed_") and os.path.isdir(d)):
-                continue
-            eps = list(csv.DictReader(open(os.path.join(d, "episodes.csv"))))
-            evs = list(csv.DictReader(open(os.path.join(d, "evals.csv"))))
-            if not eps:
-                continue
+        for seed, eps, evs in seed_logs(run):
             solved = lambda rows: sum(float(r["success"]) > 0.9 for r in rows)
             lift = max(float(r.get("r_vert") or 0) for r in eps) / 10 * 100
             best = max(float(r["success"]) for r in eps)
             last = eps[-50:]
             ret = sum(float(r["return"]) for r in last) / len(last)
-            print(f"| {os.path.basename(run.rstrip('/'))} | {name[5:]} | {solved(evs)} of {len(evs)} | {solved(eps)} of {len(eps)} | {lift:.1f} cm | {best:.2f} | {ret:.1f} |")
+            print(f"| {os.path.basename(run.rstrip('/'))} | {seed} | {solved(evs)} of {len(evs)} | {solved(eps)} of {len(eps)} | {lift:.1f} cm | {best:.2f} | {ret:.1f} |")
 
 
 if __name__ == "__main__":

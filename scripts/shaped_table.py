@@ -13,10 +13,11 @@ Scripted-start episodes count only their learner steps (as the logs do).
 
     scripts/shaped_table.py runs/shaped/lift_height runs/shaped/lift_shaped ...
 """
-import csv
 import json
 import os
 import sys
+
+from seed_logs import seed_logs
 
 SHAPING = ("height", "rise", "place")
 
@@ -44,14 +45,7 @@ def main():
     for run in sys.argv[1:]:
         plan = json.load(open(os.path.join(run, "plan.json")))
         tasks = {t["name"]: t for t in plan["tasks"]}
-        for name in sorted(os.listdir(run)):
-            d = os.path.join(run, name)
-            if not (name.startswith("seed_") and os.path.isdir(d)):
-                continue
-            eps = list(csv.DictReader(open(os.path.join(d, "episodes.csv"))))
-            evs = list(csv.DictReader(open(os.path.join(d, "evals.csv"))))
-            if not eps:
-                continue
+        for seed, eps, evs in seed_logs(run):
             task = tasks[eps[-1]["task"]]
             w = weights(task["reward"], {})
             scale = task["reward_scale"]
@@ -64,7 +58,7 @@ def main():
             height = sum(heights[-50:]) / len(heights[-50:])
             train = sum(float(r["success"]) > 0.9 for r in eps)
             arm = os.path.basename(run.rstrip("/"))
-            print(f"| {arm} | {name[5:]} | {len(solved)} of {len(evs)} | {first} | {train} of {len(eps)} "
+            print(f"| {arm} | {seed} | {len(solved)} of {len(evs)} | {first} | {train} of {len(eps)} "
                   f"| {grasped:.2f} | {height:.3f} | {max(heights):.3f} |")
 
 
