@@ -7,8 +7,9 @@
 //! `reward` is the expression IR shared by the plan and the runner; `env` is the narrow
 //! environment interface that the simulator and the reference environments implement;
 //! `atomic` is the one crash-safe whole-file write every module uses.
-//! Nothing here prints or renders diagnostics; the CLI (`src/main.rs`, `src/cli/`) does
-//! (enforced below; `run`'s progress and signal layer is the one exception).
+//! Nothing here prints (enforced below; `run`'s progress and signal layer is the one
+//! exception): the CLI (`src/main.rs`, `src/cli/`) prints diagnostics in the text
+//! `check::show` makes of them, and the Python bindings (`python/`) raise the same text.
 #![warn(clippy::print_stdout, clippy::print_stderr)]
 
 pub mod analysis;

@@ -15,6 +15,7 @@ mod load;
 pub mod model;
 mod params;
 mod rules;
+pub mod show;
 mod sweep;
 mod task;
 

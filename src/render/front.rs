@@ -133,6 +133,25 @@ pub fn snapshot(r: &TraceRecord) -> Snapshot {
     }
 }
 
+/// The snapshot of a task environment's current step (what [`snapshot`] gives for the
+/// trace record of that step): the frames of a live episode are `kcacc render`'s.
+pub fn env_snapshot(env: &TaskEnv) -> Snapshot {
+    let o = env.observables();
+    let pose = |position, orientation| CubePose {
+        position,
+        orientation,
+    };
+    Snapshot {
+        step: env.steps(),
+        time: o.time,
+        joint_positions: o.joint_positions,
+        blocks: [0, 1].map(|b| pose(o.blocks[b].position, o.blocks[b].orientation)),
+        goals: [0, 1].map(|g| pose(o.goals[g].position, o.goals[g].orientation)),
+        reward: env.reward(),
+        success: env.success(),
+    }
+}
+
 fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> RenderError {
     let path = path.to_path_buf();
     move |source| RenderError::Io { what, path, source }

@@ -17,7 +17,7 @@ use super::progress::{Progress, SeedBar};
 use super::scripted::ScriptDriver;
 use super::seeds::{demo_seed, episode_seed, eval_seed, scripted_start};
 use super::signal::StopFlag;
-use super::transition::{Fired, TransitionTracker};
+use super::transition::{EpisodeTally, Fired, TransitionTracker};
 use crate::env::EnvError;
 use crate::plan::{Plan, Reduce, RunnablePlan, Stage, Task};
 use std::collections::VecDeque;
@@ -293,14 +293,10 @@ fn run_seed(ctx: &Ctx<'_>, seed: u64) -> SeedOutcome {
     }
 }
 
-/// An episode's running sums.
+/// An episode's running sums: what the transitions read ([`EpisodeTally`]) and timings.
 #[derive(Default)]
 struct EpisodeAcc {
-    steps: u32,
-    episode_return: f64,
-    success_last: f64,
-    success_sum: f64,
-    success_max: f64,
+    tally: EpisodeTally,
     updates: u64,
     env_s: f64,
     act_s: f64,
@@ -309,29 +305,15 @@ struct EpisodeAcc {
 
 impl EpisodeAcc {
     fn new() -> EpisodeAcc {
-        EpisodeAcc {
-            success_max: f64::NEG_INFINITY,
-            ..Default::default()
-        }
+        EpisodeAcc::default()
     }
 
     fn add_step(&mut self, reward: f64, success: f64) {
-        self.steps += 1;
-        self.episode_return += reward;
-        self.success_last = success;
-        self.success_sum += success;
-        self.success_max = self.success_max.max(success);
+        self.tally.add_step(reward, success);
     }
 
     fn success(&self, reduce: Reduce) -> f64 {
-        if self.steps == 0 {
-            return 0.0;
-        }
-        match reduce {
-            Reduce::Last => self.success_last,
-            Reduce::Mean => self.success_sum / self.steps as f64,
-            Reduce::Max => self.success_max,
-        }
+        self.tally.success(reduce)
     }
 }
 
@@ -760,11 +742,11 @@ impl<'a> Worker<'a> {
         let max_steps = task.episode_steps - start.unwrap_or(0);
         let mut ended = Ended::TimeLimit;
         let mut fatal = None;
-        while acc.steps < max_steps {
+        while acc.tally.steps < max_steps {
             if self.ctx.opts.stop.is_requested() {
                 let partial = PartialEpisode {
-                    steps: acc.steps,
-                    episode_return: acc.episode_return,
+                    steps: acc.tally.steps,
+                    episode_return: acc.tally.episode_return,
                     updates: acc.updates,
                     env_s: acc.env_s,
                     act_s: acc.act_s,
@@ -775,7 +757,7 @@ impl<'a> Worker<'a> {
                     episode,
                     during: InterruptedAt::Training {
                         env_steps: self.state.env_steps,
-                        partial_steps: Some(acc.steps),
+                        partial_steps: Some(acc.tally.steps),
                     },
                 })?;
                 self.state.partial = Some(partial);
@@ -800,7 +782,7 @@ impl<'a> Worker<'a> {
                             episode,
                             stage_episode,
                         },
-                        step: acc.steps,
+                        step: acc.tally.steps,
                         message: e.to_string(),
                     })?;
                     self.state.env_error_streak += 1;
@@ -865,8 +847,8 @@ impl<'a> Worker<'a> {
             stage_episode,
             episode,
             env_steps: self.state.env_steps,
-            steps: acc.steps,
-            episode_return: acc.episode_return,
+            steps: acc.tally.steps,
+            episode_return: acc.tally.episode_return,
             success,
             ended,
             components: self.component_sums.clone(),
@@ -888,7 +870,7 @@ impl<'a> Worker<'a> {
         }
         self.state.episodes = episode;
         self.episodes_since_checkpoint += 1;
-        let fired = self.tracker.record(success, acc.episode_return);
+        let fired = self.tracker.record(success, acc.tally.episode_return);
         self.bar.episode_done(success);
         self.describe();
         Ok(EpisodeEnd::Done(fired))
@@ -912,20 +894,20 @@ impl<'a> Worker<'a> {
                     dir: self.ctx.dir.checkpoints(self.seed),
                     what: format!(
                     "replaying the interrupted episode {stage_episode} failed at step {}: {source}",
-                    acc.steps + 1
+                    acc.tally.steps + 1
                 ),
                 })?;
             acc.add_step(step.reward, self.env.success());
             self.add_contributions();
             std::mem::swap(&mut self.obs, &mut self.next_obs);
         }
-        if acc.episode_return.to_bits() != partial.episode_return.to_bits() {
+        if acc.tally.episode_return.to_bits() != partial.episode_return.to_bits() {
             return Err(RunError::Resume {
                 dir: self.ctx.dir.checkpoints(self.seed),
                 what: format!(
                     "replaying the interrupted episode gave return {} after {} steps, the checkpoint says {}: \
                      the environment is not deterministic",
-                    acc.episode_return, acc.steps, partial.episode_return
+                    acc.tally.episode_return, acc.tally.steps, partial.episode_return
                 ),
             });
         }
@@ -982,7 +964,7 @@ impl<'a> Worker<'a> {
             let started = Instant::now();
             self.reset(eval_seed(self.seed, j), self.tracker.episodes())?;
             let mut acc = EpisodeAcc::new();
-            while acc.steps < task.episode_steps {
+            while acc.tally.steps < task.episode_steps {
                 if let Some(at) = self.ctx.opts.stop_at {
                     if at.in_evaluation && self.state.env_steps >= at.env_steps {
                         self.ctx.opts.stop.request();
@@ -1008,7 +990,7 @@ impl<'a> Worker<'a> {
                                 evaluation: round,
                                 eval_episode: j,
                             },
-                            step: acc.steps,
+                            step: acc.tally.steps,
                             message: e.to_string(),
                         })?;
                         break;
@@ -1017,7 +999,7 @@ impl<'a> Worker<'a> {
             }
             let success = acc.success(task.success.reduce);
             sum_success += success;
-            sum_return += acc.episode_return;
+            sum_return += acc.tally.episode_return;
             records.extend(
                 EvalRow {
                     seed: self.seed,
@@ -1028,8 +1010,8 @@ impl<'a> Worker<'a> {
                     env_steps: self.state.env_steps,
                     eval: round,
                     eval_episode: j,
-                    steps: acc.steps,
-                    episode_return: acc.episode_return,
+                    steps: acc.tally.steps,
+                    episode_return: acc.tally.episode_return,
                     success,
                     wall_s: started.elapsed().as_secs_f64(),
                 }
@@ -1128,7 +1110,7 @@ impl<'a> Worker<'a> {
             let mut driver =
                 ScriptDriver::new(self.env.as_ref(), script).map_err(|e| env_error(e, 0))?;
             let mut acc = EpisodeAcc::new();
-            while acc.steps < task.episode_steps {
+            while acc.tally.steps < task.episode_steps {
                 let step = driver
                     .step(self.env.as_mut(), &mut self.action, &mut self.next_obs)
                     .map_err(|e| env_error(e, 0))?;
@@ -1148,7 +1130,7 @@ impl<'a> Worker<'a> {
                     break;
                 }
             }
-            steps += u64::from(acc.steps);
+            steps += u64::from(acc.tally.steps);
             success += acc.success(task.success.reduce);
         }
         self.state.env_steps += steps;

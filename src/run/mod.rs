@@ -63,4 +63,4 @@ pub use params::sac_config;
 pub use progress::Progress;
 pub use seeds::{episode_seed, eval_seed};
 pub use signal::StopFlag;
-pub use transition::{Fired, TransitionTracker};
+pub use transition::{EpisodeTally, Fired, TransitionTracker};

@@ -75,6 +75,8 @@ pub struct StepInfo<'a> {
     pub env: &'a TaskEnv,
     /// The action the policy chose.
     pub action: &'a [f32],
+    /// The observation after the step (what the policy sees next).
+    pub observation: &'a [f32],
     pub reward: f64,
     /// The scripted controller's phase (None for the other policies).
     pub phase: Option<Phase>,
@@ -229,6 +231,7 @@ pub fn rollout(
             step: taken,
             env,
             action: &action,
+            observation: &obs,
             reward: step.reward,
             phase: actor.phase(),
         })

@@ -49,6 +49,10 @@ pub struct TraceRecord {
     pub control_dt: f64,
     /// The task's name.
     pub task: String,
+    /// The 84-value observation after the step, as the learner sees it (its f32 values,
+    /// written as f64; absent from traces of kcacc before the Python bindings: read as empty).
+    #[serde(default)]
+    pub observation: Vec<f64>,
 }
 
 impl TraceRecord {
@@ -83,6 +87,7 @@ impl TraceRecord {
             episode_steps,
             control_dt: env.control_dt(),
             task: env.task_name().to_string(),
+            observation: info.observation.iter().map(|o| f64::from(*o)).collect(),
         }
     }
 }
@@ -330,6 +335,7 @@ mod tests {
             episode_steps: of,
             control_dt: 0.012,
             task: "stack".into(),
+            observation: Vec::new(),
         }
     }
 

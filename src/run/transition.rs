@@ -2,7 +2,7 @@
 //! uses the mean over the last `window` episodes and never fires before `window` episodes;
 //! `at_most` caps the stage.
 
-use crate::plan::{Cmp, Metric, Transition};
+use crate::plan::{Cmp, Metric, Reduce, Transition};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -53,6 +53,53 @@ fn holds(cmp: Cmp, value: f64, threshold: f64) -> bool {
         Cmp::Gt => value > threshold,
         Cmp::Le => value <= threshold,
         Cmp::Lt => value < threshold,
+    }
+}
+
+/// One episode's return and success as a task's success metric reduces it over the episode's
+/// steps (`last`, `mean`, `max`): what [`TransitionTracker::record`] is given, for `kcacc
+/// run` and for any learner following a plan (the Python bindings).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeTally {
+    pub steps: u32,
+    pub episode_return: f64,
+    success_last: f64,
+    success_sum: f64,
+    success_max: f64,
+}
+
+impl Default for EpisodeTally {
+    fn default() -> Self {
+        EpisodeTally {
+            steps: 0,
+            episode_return: 0.0,
+            success_last: 0.0,
+            success_sum: 0.0,
+            success_max: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl EpisodeTally {
+    /// Count one control step's reward and success value.
+    pub fn add_step(&mut self, reward: f64, success: f64) {
+        self.steps += 1;
+        self.episode_return += reward;
+        self.success_last = success;
+        self.success_sum += success;
+        self.success_max = self.success_max.max(success);
+    }
+
+    /// The episode's success (0 before any step).
+    pub fn success(&self, reduce: Reduce) -> f64 {
+        if self.steps == 0 {
+            return 0.0;
+        }
+        match reduce {
+            Reduce::Last => self.success_last,
+            Reduce::Mean => self.success_sum / self.steps as f64,
+            Reduce::Max => self.success_max,
+        }
     }
 }
 
