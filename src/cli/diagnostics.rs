@@ -1,9 +1,9 @@
-//! Rendering diagnostics for people (miette's graphical handler) and for tools (one JSON
-//! object per line). Every command that reports source errors (check, plan, run, sweep)
-//! goes through here so they all look the same.
+//! Writing diagnostics for people (`kcac::check::show`: miette's graphical boxes, styled for
+//! this terminal) and for tools (one JSON object per line). Every command that reports
+//! source errors (check, plan, run, sweep) goes through here so they all look the same.
 
+use kcac::check::show::{self, Style};
 use kcac::check::Diagnostic;
-use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::io::{IsTerminal, Write};
 
 /// How diagnostics are written.
@@ -16,22 +16,19 @@ pub enum Format {
     Json,
 }
 
-/// The graphical handler: colours only on a terminal (and not under `NO_COLOR`); unicode
-/// box drawing either way.
-fn handler() -> GraphicalReportHandler {
+/// The style on this terminal: colours only on a terminal (and not under `NO_COLOR`);
+/// unicode box drawing either way; the terminal's width, 100 columns off a terminal.
+fn style() -> Style {
     let stderr_tty = std::io::stderr().is_terminal();
     let no_color = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty() && v != "0");
-    let theme = if stderr_tty && !no_color {
-        GraphicalTheme::unicode()
-    } else {
-        GraphicalTheme::unicode_nocolor()
-    };
-    let width = if stderr_tty {
-        terminal_width().unwrap_or(100)
-    } else {
-        100
-    };
-    GraphicalReportHandler::new_themed(theme).with_width(width)
+    Style {
+        color: stderr_tty && !no_color,
+        width: if stderr_tty {
+            terminal_width().unwrap_or(100)
+        } else {
+            100
+        },
+    }
 }
 
 fn terminal_width() -> Option<usize> {
@@ -39,30 +36,15 @@ fn terminal_width() -> Option<usize> {
     Some(usize::from(w))
 }
 
-/// The human rendering of one diagnostic (what `render` writes for it).
-pub fn render_one(d: &Diagnostic, handler: &GraphicalReportHandler) -> String {
-    let report = d.to_report();
-    let mut out = String::new();
-    if handler.render_report(&mut out, report.as_ref()).is_err() {
-        out = format!("{d}\n");
-    }
-    out
-}
-
 /// Write every diagnostic: human ones to stderr, JSON lines to stdout.
 pub fn emit(diagnostics: &[Diagnostic], format: Format) {
     match format {
         Format::Human => {
-            let handler = handler();
-            let mut err = std::io::stderr().lock();
-            for d in diagnostics {
-                if d.file.is_none() && d.primary.is_none() {
-                    // Nothing to show but the message (e.g. an unreadable input): one line.
-                    let _ = writeln!(err, "{}: {}", d.severity, d.message);
-                } else {
-                    let _ = write!(err, "{}", render_one(d, &handler));
-                }
-            }
+            let _ = write!(
+                std::io::stderr().lock(),
+                "{}",
+                show::human(diagnostics, style())
+            );
         }
         Format::Json => {
             let mut out = std::io::stdout().lock();
@@ -73,15 +55,7 @@ pub fn emit(diagnostics: &[Diagnostic], format: Format) {
     }
 }
 
-/// `2 errors, 1 warning`.
-pub fn counts(errors: usize, warnings: usize) -> String {
-    let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
-    format!(
-        "{}, {}",
-        plural(errors, "error"),
-        plural(warnings, "warning")
-    )
-}
+pub use kcac::check::show::counts;
 
 /// A file's diagnostics, then `FILE: 2 errors, 1 warning`; the failure left to return.
 pub fn emit_with_counts(file: &std::path::Path, ds: &[Diagnostic]) -> super::Failure {
