@@ -20,5 +20,6 @@ def test_callback_switches_stages_as_the_plan_says():
     assert model.env.get_attr("task")[0] == "grasp_r"
     assert model.learning_rate == 3e-4 and model.lr_schedule(1.0) == 3e-4
     assert model.num_timesteps == 300 + 100 * cb.ends[1].episodes
-    # the plan keeps the buffer into grasp_r: stage 1's 300 steps are still in it
-    assert model.replay_buffer.size() == model.num_timesteps
+    # the plan keeps the buffer into grasp_r: stage 1's 300 steps are still in it (SB3 stops
+    # before storing the step whose callback returned False: the last one)
+    assert model.replay_buffer.size() == model.num_timesteps - 1
