@@ -343,12 +343,15 @@ impl World {
     }
 }
 
+/// A renderer made for one view size, kept between frames.
+type CachedRenderer = Option<((usize, usize), Renderer)>;
+
 /// The RGB frame `kcacc render` draws of an environment's current step: two views of
 /// `view_w × view_h` side by side, as an (h, 2w, 3) uint8 array.
 fn rgb_frame<'py>(
     py: Python<'py>,
     env: &TaskEnv,
-    renderer: &mut Option<((usize, usize), Renderer)>,
+    renderer: &mut CachedRenderer,
     view_w: usize,
     view_h: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -400,7 +403,7 @@ fn step_info<'py>(py: Python<'py>, w: &World) -> PyResult<Bound<'py, PyDict>> {
 /// One plan task on the simulator (`run::TaskEnv`).
 #[pyclass(module = "kcac._kcac", name = "NativeEnv")]
 struct NativeEnv {
-    inner: Mutex<(World, Option<((usize, usize), Renderer)>)>,
+    inner: Mutex<(World, CachedRenderer)>,
 }
 
 #[pymethods]
@@ -518,7 +521,7 @@ struct NativeVecEnv {
 struct VecState {
     worlds: Vec<World>,
     threads: usize,
-    renderer: Option<((usize, usize), Renderer)>,
+    renderer: CachedRenderer,
 }
 
 /// Split `n` rows of `dim` values into the row ranges of `parts` workers.
