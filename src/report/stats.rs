@@ -262,8 +262,8 @@ pub fn permutation_p(a: &[f64], b: &[f64]) -> Option<f64> {
     Some(extreme as f64 / all as f64)
 }
 
-/// C(n, k), `None` past u64.
-fn binomial(n: usize, k: usize) -> Option<u64> {
+/// C(n, k), `None` past u64 (also the log-rank test's count of labellings).
+pub(super) fn binomial(n: usize, k: usize) -> Option<u64> {
     let k = k.min(n - k) as u64;
     let mut c: u64 = 1;
     for i in 0..k {

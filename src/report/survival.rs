@@ -4,7 +4,7 @@
 //! its median with the Brookmeyer–Crowley interval, and the log-rank test between two arms
 //! use censored seeds for what they say and no more (docs/running.md, "Statistics").
 
-use super::stats::ALPHA;
+use super::stats::{binomial, ALPHA};
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// One seed: the time of its event (`event`), or the time it was last seen without one.
@@ -229,16 +229,6 @@ fn low_bits(n: usize) -> u64 {
     } else {
         (1u64 << n) - 1
     }
-}
-
-/// C(n, k), `None` past u64.
-fn binomial(n: usize, k: usize) -> Option<u64> {
-    let k = k.min(n - k) as u64;
-    let mut c: u64 = 1;
-    for i in 0..k {
-        c = c.checked_mul(n as u64 - i)? / (i + 1);
-    }
-    Some(c)
 }
 
 /// The log-rank test of `a` against `b` (ties: the hypergeometric variance): the exact
