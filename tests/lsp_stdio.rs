@@ -216,6 +216,53 @@ fn an_error_in_an_import_is_reported_in_that_file() {
     assert_eq!(c.stop(), Some(0));
 }
 
+/// An import that is open in the editor is read from its buffer, by the diagnostics and
+/// by navigation alike (issue #20: both go through the checker's loading and name index);
+/// closing the buffer goes back to the disk.
+#[test]
+fn an_open_import_is_read_from_its_buffer() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("lib.kcac"),
+        "component a = dist(tips, block_2)\n",
+    )
+    .unwrap();
+    let main_text = "import \"lib.kcac\"\ntask t { reward = 1 b  success = b < 0.1 }\n";
+    std::fs::write(dir.path().join("main.kcac"), main_text).unwrap();
+    let (u, lib_u) = (
+        uri(&dir.path().join("main.kcac")),
+        uri(&dir.path().join("lib.kcac")),
+    );
+    let mut c = Client::start(0);
+    // On disk, `b` is not declared.
+    open(&mut c, &u, main_text);
+    let d = c.wait_for("textDocument/publishDiagnostics", |p| {
+        p["uri"] == u.as_str() && p["diagnostics"] != json!([])
+    });
+    assert_eq!(d["diagnostics"][0]["code"], "kcac::name::unknown", "{d}");
+    // The unsaved buffer declares it: the importer's errors go and its use resolves there.
+    let lib_text = "// unsaved\ncomponent b = dist(tips, block_2)\n";
+    open(&mut c, &lib_u, lib_text);
+    c.wait_for("textDocument/publishDiagnostics", |p| {
+        p["uri"] == u.as_str() && p["diagnostics"] == json!([])
+    });
+    let def = result(c.request("textDocument/definition", at(&u, pos(main_text, "1 b", 2))));
+    assert_eq!(def["uri"], lib_u.as_str(), "{def}");
+    assert_eq!(def["range"]["start"], json!({"line": 1, "character": 10}));
+    // Closed, the disk's text is read again.
+    c.notify(
+        "textDocument/didClose",
+        json!({"textDocument": {"uri": lib_u}}),
+    );
+    let d = c.wait_for("textDocument/publishDiagnostics", |p| {
+        p["uri"] == u.as_str() && p["diagnostics"] != json!([])
+    });
+    assert_eq!(d["diagnostics"][0]["code"], "kcac::name::unknown", "{d}");
+    let def = c.request("textDocument/definition", at(&u, pos(main_text, "1 b", 2)));
+    assert_eq!(def["result"], Value::Null, "{def}");
+    assert_eq!(c.stop(), Some(0));
+}
+
 /// What `kcacc plan` refuses the server publishes as `kcacc check` reports it: a rule arm
 /// without `after` that fires for a stage without a length (issue #20).
 #[test]

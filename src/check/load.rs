@@ -1,6 +1,7 @@
 //! Reading files and following imports: size limit, UTF-8 validation (a located
 //! diagnostic at the first bad byte), parse once per file, import paths relative to the
-//! importing file, missing files and cycles reported at the `import`'s span.
+//! importing file, missing files and cycles reported at the `import`'s span. Where a file's
+//! text comes from is pluggable: an overlay (the editor's open buffers) first, then the disk.
 
 use super::diagnostic::{Diagnostic, SourceFile};
 use crate::syntax::{self, ast, Span};
@@ -21,12 +22,17 @@ pub(crate) struct Loaded {
     pub imports: Vec<(Option<usize>, Span)>,
 }
 
+/// The text of a file that is not (or not only) on disk, such as an open editor buffer:
+/// `Some(text)` is read instead of the disk.
+pub type Overlay<'s> = &'s dyn Fn(&Path) -> Option<String>;
+
 /// Every file read while checking, each parsed once.
 #[derive(Default)]
-pub(crate) struct Session {
+pub(crate) struct Session<'s> {
     pub files: Vec<Loaded>,
     by_path: HashMap<PathBuf, usize>,
     pub diagnostics: Vec<Diagnostic>,
+    overlay: Option<Overlay<'s>>,
 }
 
 /// Why a file could not be read, as data.
@@ -73,15 +79,37 @@ fn read_limited(path: &Path) -> Result<Vec<u8>, ReadError> {
     Ok(bytes)
 }
 
-impl Session {
+impl<'s> Session<'s> {
+    /// A session that reads `overlay` before the disk.
+    pub fn with_overlay(overlay: Overlay<'s>) -> Session<'s> {
+        Session {
+            overlay: Some(overlay),
+            ..Session::default()
+        }
+    }
+
     /// Load (or find) a file given its path; an error is `Err(message)` for the caller to
     /// place (at an import span, or as a root-file I/O error).
     fn load(&mut self, path: &Path) -> Result<usize, ReadError> {
-        let key = std::fs::canonicalize(path).map_err(ReadError::Io)?;
+        // A file not on disk (a buffer not saved yet) is known by its path alone.
+        let on_disk = std::fs::canonicalize(path);
+        let key = on_disk
+            .as_ref()
+            .map_or_else(|_| lexical(path), Clone::clone);
         if let Some(&i) = self.by_path.get(&key) {
             return Ok(i);
         }
-        let bytes = read_limited(path)?;
+        let buffer = self.overlay.and_then(|read| read(path));
+        if let (Err(e), None) = (on_disk, &buffer) {
+            return Err(ReadError::Io(e));
+        }
+        let bytes = match buffer {
+            Some(text) if text.len() as u64 > MAX_FILE_BYTES => {
+                return Err(ReadError::TooLarge(text.len() as u64))
+            }
+            Some(text) => text.into_bytes(),
+            None => read_limited(path)?,
+        };
         let index = self.files.len();
         self.by_path.insert(key, index);
         let loaded = self.decode(path.to_path_buf(), bytes);
@@ -93,9 +121,8 @@ impl Session {
     /// Add a root file whose text is given (not read from disk); imports are read.
     pub fn add_text(&mut self, path: &Path, text: String) -> usize {
         let index = self.files.len();
-        if let Ok(key) = std::fs::canonicalize(path) {
-            self.by_path.insert(key, index);
-        }
+        let key = std::fs::canonicalize(path).unwrap_or_else(|_| lexical(path));
+        self.by_path.insert(key, index);
         let loaded = self.decode(path.to_path_buf(), text.into_bytes());
         self.files.push(loaded);
         self.resolve_imports(index);
@@ -177,7 +204,7 @@ impl Session {
         for (rel, span) in wanted {
             let raw = dir.join(&rel);
             // The tidy name only when it is the same file (a symlink may make `..` differ).
-            let tidy = normalize(&raw);
+            let tidy = lexical(&raw);
             let same = matches!((std::fs::canonicalize(&tidy), std::fs::canonicalize(&raw)), (Ok(a), Ok(b)) if a == b);
             let path = if same { tidy } else { raw };
             let target = match self.load(&path) {
@@ -260,16 +287,22 @@ impl Session {
     }
 }
 
-/// `a/b/../c` → `a/c` (lexically, for readable names; `..` at the start is kept).
-fn normalize(path: &Path) -> PathBuf {
+/// `a/./b/../c` → `a/c`, without touching the disk: the one path normaliser (imports
+/// are named relative to the importer, so paths pile up `..`; messages, plans and the
+/// editor show the short form). A leading `..` stays; `/..` is `/`.
+pub fn lexical(path: &Path) -> PathBuf {
     use std::path::Component;
     let mut out: Vec<Component<'_>> = Vec::new();
     for c in path.components() {
         match c {
-            Component::CurDir if !out.is_empty() => {}
-            Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
-                out.pop();
-            }
+            Component::CurDir => {}
+            Component::ParentDir => match out.last() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(c),
+            },
             other => out.push(other),
         }
     }
@@ -287,4 +320,50 @@ pub(crate) struct Closure {
     pub decl_order: Vec<usize>,
     /// False when a file failed to read or parse, or an import cycle was found.
     pub complete: bool,
+}
+
+impl Session<'_> {
+    /// The name index of one root's program, taking the files' trees (the session ends).
+    pub fn into_names(self, closure: &Closure) -> super::names::NameIndex {
+        use super::names::{IndexedFile, NameIndex};
+        let mut loaded: Vec<Option<Loaded>> = self.files.into_iter().map(Some).collect();
+        let local = |f: usize| closure.files.iter().position(|&x| x == f);
+        let files = closure
+            .files
+            .iter()
+            .map(|&f| {
+                let l = loaded[f].take().expect("each file once in a closure");
+                IndexedFile {
+                    source: l.file,
+                    ast: l.ast,
+                }
+            })
+            .collect();
+        let order: Vec<usize> = closure
+            .decl_order
+            .iter()
+            .filter_map(|&f| local(f))
+            .collect();
+        NameIndex::build(files, &order)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::lexical;
+    use std::path::Path;
+
+    #[test]
+    fn lexical_paths() {
+        let l = |s: &str| lexical(Path::new(s)).display().to_string();
+        assert_eq!(l("a/b/../c"), "a/c");
+        assert_eq!(l("./a/./b"), "a/b");
+        assert_eq!(l("../a/../../b"), "../../b");
+        assert_eq!(l("/x/../.."), "/");
+        assert_eq!(l("a/.."), ".");
+        assert_eq!(
+            l("curricula/../curricula/reduced_base.kcac"),
+            "curricula/reduced_base.kcac"
+        );
+    }
 }

@@ -1,8 +1,9 @@
 //! The checker: names across a file and its imports, types, the reward-shape rule, params
 //! ranges, rule coverage, curricula; diagnostics as data; the checked model ([`model`]).
 //!
-//! Front doors: [`check_files`] (every diagnostic of every file) and [`load_program`] (one
-//! file's [`Program`]). `kcacc check`, `kcacc plan` and the language server go through
+//! Front doors: [`check_files`] (every diagnostic of every file), [`load_program`] (one
+//! file's [`Program`]) and [`check_buffer`] (a buffer whose imports may be other buffers,
+//! with the [`names::NameIndex`] the language server navigates by). `kcacc check`, `kcacc plan` and the language server go through
 //! `plan::check_and_schedule`, which runs [`check_files`] and then schedules what checked:
 //! whether a rule arm gives a stage its length is the schedule's to say, not the checker's.
 
@@ -13,6 +14,7 @@ pub mod diagnostic;
 mod expr;
 mod load;
 pub mod model;
+pub mod names;
 mod params;
 mod rules;
 pub mod show;
@@ -20,10 +22,10 @@ mod sweep;
 mod task;
 
 pub use diagnostic::{Diagnostic, Label, Severity, SourceFile};
-pub use load::MAX_FILE_BYTES;
+pub use load::{lexical as lexical_path, Overlay, MAX_FILE_BYTES};
 pub use model::Program;
 
-use load::Session;
+use load::{Closure, Session};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
@@ -61,6 +63,14 @@ fn check_root(
     path: &Path,
 ) -> (Option<Program>, Vec<Diagnostic>) {
     let closure = session.closure(root);
+    check_closure(session, &closure, path)
+}
+
+fn check_closure(
+    session: &Session,
+    closure: &Closure,
+    path: &Path,
+) -> (Option<Program>, Vec<Diagnostic>) {
     if !closure.complete {
         return (None, Vec::new());
     }
@@ -152,13 +162,36 @@ pub fn load_program(path: &Path) -> Result<Program, Vec<Diagnostic>> {
 /// Check a root file whose text is given (imports are read from disk, relative to
 /// `path`'s directory). Returns the program (if clean) and every diagnostic.
 pub fn check_source(path: &Path, text: &str) -> (Option<Program>, Vec<Diagnostic>) {
-    let mut session = Session::default();
+    let b = check_buffer(path, text, &|_| None);
+    (b.program, b.diagnostics)
+}
+
+/// What [`check_buffer`] found.
+#[derive(Debug)]
+pub struct BufferCheck {
+    /// The checked program, when the buffer and its imports had no errors.
+    pub program: Option<Program>,
+    /// Every diagnostic of every file, each once.
+    pub diagnostics: Vec<Diagnostic>,
+    /// Declarations and uses in the buffer and its imports, errors or not.
+    pub names: names::NameIndex,
+}
+
+/// Check a root file whose text is given; its imports are read through `overlay` first
+/// (the editor's open buffers), then from disk, relative to `path`'s directory.
+pub fn check_buffer(path: &Path, text: &str, overlay: Overlay<'_>) -> BufferCheck {
+    let mut session = Session::with_overlay(overlay);
     let root = session.add_text(path, text.to_string());
-    let (program, diags) = check_root(&mut session, root, path);
+    let closure = session.closure(root);
+    let (program, diags) = check_closure(&session, &closure, path);
     let mut all = std::mem::take(&mut session.diagnostics);
     all.extend(diags);
     let mut seen = HashSet::new();
-    let mut out = Vec::new();
-    dedup_into(&mut out, &mut seen, all);
-    (program, out)
+    let mut diagnostics = Vec::new();
+    dedup_into(&mut diagnostics, &mut seen, all);
+    BufferCheck {
+        program,
+        diagnostics,
+        names: session.into_names(&closure),
+    }
 }

@@ -4,7 +4,7 @@
 //! `vocab::keys`), and in expressions the
 //! components, entities and built-in functions with their signatures.
 
-use super::symbols::{SymKind, Symbols};
+use super::symbols::{NameKind, Symbols};
 use crate::fmt::lex::{self, Kind, Tok};
 use crate::vocab::keys::{PARAMS, SCENE};
 use lsp_types::{CompletionItem, CompletionItemKind, Documentation, InsertTextFormat};
@@ -79,7 +79,7 @@ const RULES_KEYWORDS: &[&str] = &["metric", "similarity", "after", "next", "in"]
 #[derive(Debug, PartialEq)]
 enum Context {
     /// A name of this kind is wanted (after `extends`, `with`, ...).
-    Name(SymKind),
+    Name(NameKind),
     /// At the start of an entry of a `params` block.
     ParamKey,
     SceneKey,
@@ -112,10 +112,10 @@ fn context(toks: &[Tok<'_>]) -> Context {
     if let Some(l) = last {
         if l.kind == Kind::Word {
             let wanted = match (decl, l.text) {
-                (_, "extends" | "stage" | "target" | "from") => Some(SymKind::Task),
-                (_, "with" | "default" | "next") => Some(SymKind::Params),
-                (Some("curriculum" | "generate" | "sweep"), "rules") => Some(SymKind::Rules),
-                (Some("sweep"), "curriculum") => Some(SymKind::Curriculum),
+                (_, "extends" | "stage" | "target" | "from") => Some(NameKind::Task),
+                (_, "with" | "default" | "next") => Some(NameKind::Params),
+                (Some("curriculum" | "generate" | "sweep"), "rules") => Some(NameKind::Rules),
+                (Some("sweep"), "curriculum") => Some(NameKind::Curriculum),
                 _ => None,
             };
             if let Some(k) = wanted {
@@ -124,7 +124,7 @@ fn context(toks: &[Tok<'_>]) -> Context {
         }
         // `from a, b, `: a `,` in a generate block continues its task list.
         if l.is(",") && decl == Some("generate") {
-            return Context::Name(SymKind::Task);
+            return Context::Name(NameKind::Task);
         }
     }
     if depth > 0 && decl == Some("params") && starts_entry(last) {
@@ -163,17 +163,17 @@ fn item(label: &str, kind: CompletionItemKind, detail: &str) -> CompletionItem {
     }
 }
 
-fn kind_of(k: SymKind) -> CompletionItemKind {
+fn kind_of(k: NameKind) -> CompletionItemKind {
     match k {
-        SymKind::Component => CompletionItemKind::FUNCTION,
-        SymKind::Task => CompletionItemKind::CLASS,
-        SymKind::Params => CompletionItemKind::STRUCT,
-        SymKind::Rules => CompletionItemKind::ENUM,
-        SymKind::Curriculum | SymKind::Generate | SymKind::Sweep => CompletionItemKind::MODULE,
+        NameKind::Component => CompletionItemKind::FUNCTION,
+        NameKind::Task => CompletionItemKind::CLASS,
+        NameKind::Params => CompletionItemKind::STRUCT,
+        NameKind::Rules => CompletionItemKind::ENUM,
+        NameKind::Curriculum | NameKind::Generate | NameKind::Sweep => CompletionItemKind::MODULE,
     }
 }
 
-fn names(syms: &Symbols, kind: SymKind, out: &mut Vec<CompletionItem>) {
+fn names(syms: &Symbols, kind: NameKind, out: &mut Vec<CompletionItem>) {
     for d in syms.names(kind) {
         let mut it = item(&d.name, kind_of(kind), kind.word());
         if let Some(doc) = &d.doc {
@@ -222,7 +222,7 @@ pub fn complete(text: &str, offset: usize, syms: &Symbols) -> Vec<CompletionItem
             }
         }
         Context::Expr => {
-            names(syms, SymKind::Component, &mut out);
+            names(syms, NameKind::Component, &mut out);
             for (name, d) in ENTITIES {
                 out.push(item(name, CompletionItemKind::VARIABLE, d));
             }
@@ -242,7 +242,7 @@ pub fn complete(text: &str, offset: usize, syms: &Symbols) -> Vec<CompletionItem
                 for (name, d) in ENTITIES.iter().filter(|(n, _)| n.starts_with(['b', 'g'])) {
                     out.push(item(name, CompletionItemKind::VARIABLE, d));
                 }
-                names(syms, SymKind::Component, &mut out);
+                names(syms, NameKind::Component, &mut out);
             }
             Some("curriculum") => keywords(CURRICULUM_KEYWORDS, &mut out),
             Some("rules") => keywords(RULES_KEYWORDS, &mut out),
@@ -309,18 +309,18 @@ mod tests {
 
     #[test]
     fn contexts() {
-        assert_eq!(ctx("task a extends "), Context::Name(SymKind::Task));
+        assert_eq!(ctx("task a extends "), Context::Name(NameKind::Task));
         assert_eq!(
             ctx("curriculum c {\n  stage a with "),
-            Context::Name(SymKind::Params)
+            Context::Name(NameKind::Params)
         );
         assert_eq!(
             ctx("curriculum c {\n  rules "),
-            Context::Name(SymKind::Rules)
+            Context::Name(NameKind::Rules)
         );
         assert_eq!(
             ctx("rules r { similarity < 0.5 => next "),
-            Context::Name(SymKind::Params)
+            Context::Name(NameKind::Params)
         );
         assert_eq!(ctx("params p {\n  gamma 0.9,\n  "), Context::ParamKey);
         assert_eq!(ctx("params p {\n  gamma 0.9\n  "), Context::ParamKey);

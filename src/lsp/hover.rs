@@ -5,7 +5,7 @@
 
 use super::complete::{BUILTINS, ENTITIES};
 use super::index::Facts;
-use super::symbols::{effective_reward, SymKind, Symbols};
+use super::symbols::{effective_reward, NameKind, Symbols};
 use crate::vocab::keys::{self, Kind, Spec, PARAMS, SCENE};
 use std::fmt::Write;
 
@@ -23,23 +23,22 @@ fn doc(s: &mut String, d: &Option<String>) {
 pub fn for_symbol(
     syms: &Symbols,
     facts: Option<&Facts>,
-    kind: SymKind,
+    kind: NameKind,
     name: &str,
 ) -> Option<String> {
     let def = syms.def(kind, name)?;
     let mut s = String::new();
-    let file = &syms.files[def.file];
     let text = syms.slice(def.file, def.item_span);
     let where_ = if def.file == 0 {
         String::new()
     } else {
-        format!(" (in {})", file.path.display())
+        format!(" (in {})", syms.path(def.file).display())
     };
     let _ = writeln!(s, "**{} `{name}`**{where_}\n", kind.word());
     doc(&mut s, &def.doc);
     match kind {
-        SymKind::Component => code(&mut s, text),
-        SymKind::Task => {
+        NameKind::Component => code(&mut s, text),
+        NameKind::Task => {
             let head = text.lines().next().unwrap_or("");
             if let Some((reward, from)) = effective_reward(syms, name) {
                 let via = if from == name {
@@ -88,7 +87,7 @@ pub fn for_symbol(
                 }
             }
         }
-        SymKind::Params => {
+        NameKind::Params => {
             code(&mut s, text);
             match facts.and_then(|f| f.params.get(name)) {
                 Some(rows) => {
@@ -103,13 +102,13 @@ pub fn for_symbol(
                 }
             }
         }
-        SymKind::Curriculum => {
+        NameKind::Curriculum => {
             code(&mut s, text);
             if let Some(why) = facts.and_then(|f| f.unplanned.get(name)) {
                 let _ = writeln!(s, "no plan: {why}");
             }
         }
-        SymKind::Rules | SymKind::Generate | SymKind::Sweep => code(&mut s, text),
+        NameKind::Rules | NameKind::Generate | NameKind::Sweep => code(&mut s, text),
     }
     Some(s)
 }

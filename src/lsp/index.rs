@@ -6,6 +6,7 @@
 //! there is answered here.
 
 use crate::analysis::Metric;
+use crate::check::names::NameIndex;
 use crate::check::Diagnostic;
 use crate::plan::explain::origin_text;
 use crate::plan::{check_and_schedule_source, Compilation, Plan};
@@ -19,13 +20,19 @@ pub struct Checked {
     compilation: Compilation,
 }
 
-/// Check and schedule a buffer (its imports come from disk): every diagnostic of every file,
-/// the schedule's included, and the compilation when the checker found no errors.
-pub fn check(path: &Path, text: &str) -> (Vec<Diagnostic>, Option<Checked>) {
-    let (compilation, diagnostics) = check_and_schedule_source(path, text);
+/// Check and schedule a buffer (its imports are the open buffers, then the disk): every
+/// diagnostic of every file, the schedule's included, the compilation when the checker
+/// found no errors, and the checker's name index.
+pub fn check(
+    path: &Path,
+    text: &str,
+    buffers: crate::check::Overlay<'_>,
+) -> (Vec<Diagnostic>, Option<Checked>, NameIndex) {
+    let s = check_and_schedule_source(path, text, buffers);
     (
-        diagnostics,
-        compilation.map(|compilation| Checked { compilation }),
+        s.diagnostics,
+        s.compilation.map(|compilation| Checked { compilation }),
+        s.names,
     )
 }
 

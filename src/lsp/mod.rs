@@ -23,6 +23,7 @@ mod symbols;
 pub mod text;
 
 use crate::check;
+use crate::check::lexical_path as lexical;
 use lsp_server::{Connection, ErrorCode, Message, Notification, Request, Response};
 use lsp_types::notification::{self as notif, Notification as _};
 use lsp_types::request::{self as req, Request as _};
@@ -37,10 +38,10 @@ use lsp_types::{
 use std::cell::OnceCell;
 use std::collections::{HashMap, HashSet};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use symbols::{SymKind, Symbols};
+use symbols::{NameKind, Symbols};
 use text::LineIndex;
 
 /// The quiet period after an edit before diagnostics are computed, unless the client's
@@ -111,13 +112,13 @@ struct Doc {
     due: Option<Instant>,
 }
 
-/// One version of a buffer, checked. The symbols and the hover facts are built on first
-/// use (diagnostics need neither).
+/// One version of a buffer, checked, with the checker's name index. The hover facts are
+/// built on first use (diagnostics do not need them).
 struct Analysis {
     version: i32,
     diagnostics: Vec<check::Diagnostic>,
     checked: Option<index::Checked>,
-    syms: OnceCell<Symbols>,
+    syms: Symbols,
     facts: OnceCell<Option<index::Facts>>,
 }
 
@@ -213,7 +214,7 @@ impl Server<'_> {
                     return;
                 };
                 let d = p.text_document;
-                self.cache.remove(&d.uri);
+                self.stale_all(now);
                 self.docs.insert(
                     d.uri.clone(),
                     Doc {
@@ -239,14 +240,12 @@ impl Server<'_> {
                 }
                 doc.version = p.text_document.version;
                 doc.due = Some(now + self.debounce);
-                self.cache.remove(&uri);
+                // Other buffers may import this one, and the checker reads open buffers.
+                self.stale_all(now + self.debounce);
             }
             notif::DidSaveTextDocument::METHOD => {
                 // Files importing the saved one see its new text on disk: recheck all.
-                for d in self.docs.values_mut() {
-                    d.due = Some(d.due.map_or(now, |t| t.min(now)));
-                }
-                self.cache.clear();
+                self.stale_all(now);
             }
             notif::DidCloseTextDocument::METHOD => {
                 let Ok(p) =
@@ -256,11 +255,21 @@ impl Server<'_> {
                 };
                 let uri = p.text_document.uri;
                 self.docs.remove(&uri);
-                self.cache.remove(&uri);
+                // Its importers read the disk again.
+                self.stale_all(now);
                 self.publish(&uri, HashMap::new(), None);
             }
             _ => {}
         }
+    }
+
+    /// Every analysis is out of date (a buffer that others may import changed): drop them
+    /// and have every buffer checked again by `at` at the latest.
+    fn stale_all(&mut self, at: Instant) {
+        for d in self.docs.values_mut() {
+            d.due = Some(d.due.map_or(at, |t| t.min(at)));
+        }
+        self.cache.clear();
     }
 
     /// Check every buffer whose quiet period is over and publish its diagnostics.
@@ -297,25 +306,17 @@ impl Server<'_> {
                 return Some(a.clone());
             }
         }
-        let (diagnostics, checked) = index::check(&doc.path, &doc.text);
+        let buffer = |p: &Path| self.buffer(p);
+        let (diagnostics, checked, names) = index::check(&doc.path, &doc.text, &buffer);
         let a = Rc::new(Analysis {
             version: doc.version,
             diagnostics,
             checked,
-            syms: OnceCell::new(),
+            syms: Symbols::new(names),
             facts: OnceCell::new(),
         });
         self.cache.insert(uri.clone(), a.clone());
         Some(a)
-    }
-
-    fn syms<'a>(&self, uri: &Url, a: &'a Analysis) -> &'a Symbols {
-        a.syms.get_or_init(|| {
-            let doc = &self.docs[uri];
-            let ast = crate::syntax::parse(&doc.text).ok();
-            let read = |p: &Path| self.read(p);
-            Symbols::build(doc.path.clone(), doc.text.clone(), ast, &read)
-        })
     }
 
     fn facts<'a>(&self, a: &'a Analysis) -> Option<&'a index::Facts> {
@@ -324,17 +325,12 @@ impl Server<'_> {
             .as_ref()
     }
 
-    /// An imported file's text: the open buffer, else the disk.
-    fn read(&self, p: &Path) -> Option<String> {
+    /// An imported file's open buffer, if it is open (the checker reads the disk else).
+    fn buffer(&self, p: &Path) -> Option<String> {
         let want = lexical(p);
-        if let Some(d) = self.docs.values().find(|d| lexical(&d.path) == want) {
-            return Some(d.text.clone());
-        }
-        let meta = std::fs::metadata(p).ok()?;
-        if !meta.is_file() || meta.len() > check::MAX_FILE_BYTES {
-            return None;
-        }
-        std::fs::read_to_string(p).ok()
+        (self.docs.values())
+            .find(|d| lexical(&d.path) == want)
+            .map(|d| d.text.clone())
     }
 
     fn uri_for(&self, root: &Url, path: &Path) -> Url {
@@ -510,43 +506,42 @@ impl Server<'_> {
         file: usize,
         span: crate::syntax::Span,
     ) -> Location {
-        let f = &syms.files[file];
         let uri = if file == 0 {
             root.clone()
         } else {
-            self.uri_for(root, &f.path)
+            self.uri_for(root, syms.path(file))
         };
-        Location::new(uri, f.lines.range(&f.text, span.start, span.end))
+        Location::new(uri, syms.range(file, span))
     }
 
     fn hover(&mut self, uri: &Url, pos: lsp_types::Position) -> Option<Hover> {
         let (a, offset) = self.at(uri, pos)?;
-        let syms = self.syms(uri, &a);
+        let syms = &a.syms;
         let facts = self.facts(&a);
-        let root = &syms.files[0];
         let hit = syms.at(0, offset);
         let mut value = String::new();
         let mut range = None;
         if let Some(st) = syms.stage_at(offset) {
-            let on_task = hit.is_some_and(|(k, n, _)| k == SymKind::Task && n == st.task);
+            let on_task = hit.is_some_and(|(k, n, _)| k == NameKind::Task && n == st.task);
             let on_keyword = offset <= st.span.start + "stage".len();
             if on_task || on_keyword {
                 value = hover::for_stage(facts, &st.curriculum, st.index, &st.task);
-                if let Some(t) = hover::for_symbol(syms, facts, SymKind::Task, &st.task) {
+                if let Some(t) = hover::for_symbol(syms, facts, NameKind::Task, &st.task) {
                     value.push_str("\n---\n\n");
                     value.push_str(&t);
                 }
-                range = Some(root.lines.range(&root.text, st.span.start, st.span.end));
+                range = Some(syms.range(0, st.span));
             }
         }
         if value.is_empty() {
             if let Some((kind, name, span)) = hit {
                 value = hover::for_symbol(syms, facts, kind, name)?;
-                range = Some(root.lines.range(&root.text, span.start, span.end));
+                range = Some(syms.range(0, span));
             } else {
-                let (start, end) = word_at(&root.text, offset)?;
-                value = hover::for_word(&root.text[start..end])?;
-                range = Some(root.lines.range(&root.text, start, end));
+                let root = syms.text(0);
+                let (start, end) = word_at(root, offset)?;
+                value = hover::for_word(&root[start..end])?;
+                range = Some(syms.range(0, crate::syntax::Span::new(start, end)));
             }
         }
         Some(Hover {
@@ -564,7 +559,7 @@ impl Server<'_> {
         pos: lsp_types::Position,
     ) -> Option<GotoDefinitionResponse> {
         let (a, offset) = self.at(uri, pos)?;
-        let syms = self.syms(uri, &a);
+        let syms = &a.syms;
         let (kind, name, _) = syms.at(0, offset)?;
         let def = syms.def(kind, name)?;
         Some(GotoDefinitionResponse::Scalar(self.location(
@@ -582,7 +577,7 @@ impl Server<'_> {
         include_declaration: bool,
     ) -> Option<Vec<Location>> {
         let (a, offset) = self.at(uri, pos)?;
-        let syms = self.syms(uri, &a);
+        let syms = &a.syms;
         let (kind, name, _) = syms.at(0, offset)?;
         let mut out = Vec::new();
         if include_declaration {
@@ -598,9 +593,8 @@ impl Server<'_> {
 
     fn document_symbols(&mut self, uri: &Url) -> Option<DocumentSymbolResponse> {
         let a = self.analysis(uri)?;
-        let syms = self.syms(uri, &a);
-        let root = &syms.files[0];
-        let range = |s: crate::syntax::Span| root.lines.range(&root.text, s.start, s.end);
+        let syms = &a.syms;
+        let range = |s: crate::syntax::Span| syms.range(0, s);
         #[allow(deprecated)] // `deprecated` is a required field of the struct
         let out = syms
             .defs
@@ -611,7 +605,7 @@ impl Server<'_> {
                     .stages
                     .iter()
                     .filter(|s| {
-                        s.file == 0 && d.kind == SymKind::Curriculum && s.curriculum == d.name
+                        s.file == 0 && d.kind == NameKind::Curriculum && s.curriculum == d.name
                     })
                     .map(|s| DocumentSymbol {
                         name: format!("stage {}: {}", s.index + 1, s.task),
@@ -628,11 +622,11 @@ impl Server<'_> {
                     name: d.name.clone(),
                     detail: Some(d.kind.word().to_string()),
                     kind: match d.kind {
-                        SymKind::Component => SymbolKind::FUNCTION,
-                        SymKind::Task => SymbolKind::CLASS,
-                        SymKind::Params => SymbolKind::STRUCT,
-                        SymKind::Rules => SymbolKind::ENUM,
-                        SymKind::Curriculum | SymKind::Generate | SymKind::Sweep => {
+                        NameKind::Component => SymbolKind::FUNCTION,
+                        NameKind::Task => SymbolKind::CLASS,
+                        NameKind::Params => SymbolKind::STRUCT,
+                        NameKind::Rules => SymbolKind::ENUM,
+                        NameKind::Curriculum | NameKind::Generate | NameKind::Sweep => {
                             SymbolKind::MODULE
                         }
                     },
@@ -653,7 +647,7 @@ impl Server<'_> {
         pos: lsp_types::Position,
     ) -> Option<lsp_types::CompletionResponse> {
         let (a, offset) = self.at(uri, pos)?;
-        let syms = self.syms(uri, &a);
+        let syms = &a.syms;
         let text = &self.docs.get(uri)?.text;
         Some(lsp_types::CompletionResponse::Array(complete::complete(
             text, offset, syms,
@@ -675,7 +669,7 @@ impl Server<'_> {
 
     fn code_actions(&mut self, uri: &Url, range: Range) -> Option<Vec<CodeActionOrCommand>> {
         let a = self.analysis(uri)?;
-        let syms = self.syms(uri, &a);
+        let syms = &a.syms;
         let doc = self.docs.get(uri)?;
         let ix = LineIndex::new(&doc.text);
         let (lo, hi) = (
@@ -748,23 +742,6 @@ fn path_of(uri: &Url) -> PathBuf {
             .unwrap_or("untitled.kcac");
         PathBuf::from(name)
     })
-}
-
-/// `a/./b/../c` → `a/c`, without touching the disk.
-fn lexical(p: &Path) -> PathBuf {
-    let mut out = PathBuf::new();
-    for c in p.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => {
-                if !out.pop() {
-                    out.push("..");
-                }
-            }
-            other => out.push(other.as_os_str()),
-        }
-    }
-    out
 }
 
 /// The identifier-like word around a byte offset.

@@ -89,20 +89,38 @@ pub fn check_and_schedule(paths: &[PathBuf]) -> Checked {
 }
 
 /// [`check_and_schedule`] for a root file whose text is given (an editor's buffer; imports
-/// are read from disk): the compilation when the checker found no errors, and every
-/// diagnostic.
+/// are read through `overlay`, the other open buffers, then from disk): the compilation
+/// when the checker found no errors, every diagnostic, and the name index.
 pub fn check_and_schedule_source(
     path: &Path,
     text: &str,
-) -> (Option<Compilation>, Vec<Diagnostic>) {
-    let (program, mut diagnostics) = check::check_source(path, text);
-    let compilation = program.map(|p| Compilation::new(p, &shown(path)));
+    overlay: check::Overlay<'_>,
+) -> SourceChecked {
+    let b = check::check_buffer(path, text, overlay);
+    let mut diagnostics = b.diagnostics;
+    let compilation = b.program.map(|p| Compilation::new(p, &shown(path)));
     if let Some(c) = &compilation {
         let mut seen: HashSet<_> = diagnostics.iter().map(Diagnostic::dedup_key).collect();
         let found = schedule_diagnostics(c);
         diagnostics.extend(found.into_iter().filter(|d| seen.insert(d.dedup_key())));
     }
-    (compilation, diagnostics)
+    SourceChecked {
+        compilation,
+        diagnostics,
+        names: b.names,
+    }
+}
+
+/// What [`check_and_schedule_source`] found in a buffer.
+#[derive(Debug)]
+pub struct SourceChecked {
+    /// When the checker found no errors (some curricula may still fail to schedule: their
+    /// failures are among the diagnostics).
+    pub compilation: Option<Compilation>,
+    /// The checker's and the schedule's diagnostics, each once.
+    pub diagnostics: Vec<Diagnostic>,
+    /// Declarations and uses, from the same files the checker read.
+    pub names: check::names::NameIndex,
 }
 
 /// The code of each kind of schedule failure.

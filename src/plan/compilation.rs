@@ -113,31 +113,11 @@ pub fn sha256_of(program: &Program) -> String {
 }
 
 /// `a/b/../c` → `a/c`, lexically (imports are named relative to the importer, so paths pile
-/// up `..`; provenance shows the short form).
+/// up `..`; provenance shows the short form): the checker's one normaliser, on a string.
 pub fn normalize(path: &str) -> String {
-    let absolute = path.starts_with('/');
-    let mut parts: Vec<&str> = Vec::new();
-    for seg in path.split('/') {
-        match seg {
-            "" | "." => {}
-            ".." => {
-                if parts.last().is_some_and(|p| *p != "..") {
-                    parts.pop();
-                } else if !absolute {
-                    parts.push("..");
-                }
-            }
-            s => parts.push(s),
-        }
-    }
-    let joined = parts.join("/");
-    if absolute {
-        format!("/{joined}")
-    } else if joined.is_empty() {
-        ".".to_string()
-    } else {
-        joined
-    }
+    crate::check::lexical_path(std::path::Path::new(path))
+        .display()
+        .to_string()
 }
 
 impl Compilation {

@@ -22,10 +22,10 @@ mod write;
 pub use crate::check::model::{DEFAULT_EVALUATION, DEFAULT_SEEDS};
 pub use checked::{
     check_and_schedule, check_and_schedule_source, schedule_code, schedule_diagnostic,
-    schedule_diagnostics, Checked, CheckedFile,
+    schedule_diagnostics, Checked, CheckedFile, SourceChecked,
 };
 pub use compilation::{
-    benchmark_scene, normalize, ordered_placements, scene, sha256_of, BuildError, Compilation,
+    benchmark_scene, ordered_placements, scene, sha256_of, BuildError, Compilation,
 };
 pub use front::{
     compile_file, load_compilation, plan_from_path, vectors_from_path, CompileFailure, Loaded,
