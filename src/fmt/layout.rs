@@ -5,7 +5,7 @@
 //! `[1, 2]`, `0.45..0.65`, `-750`), consecutive rule arms aligned at `=>` and consecutive
 //! trailing comments aligned two spaces after the longest line.
 
-use super::lex::{Kind, Tok};
+use crate::syntax::lex::{Kind, Tok};
 use std::collections::HashSet;
 
 const INDENT: usize = 2;

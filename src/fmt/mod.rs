@@ -1,6 +1,7 @@
 //! `kcacc fmt`: one canonical layout for `.kcac` files (docs/editors.md, "Layout").
 //!
-//! The formatter works on a lossless token scan ([`lex`]) of a file that parses: it only
+//! The formatter works on the lexical grammar's lossless token scan
+//! ([`crate::syntax::lex`]) of a file that parses: it only
 //! changes the whitespace between tokens, so every token and every comment stays where it
 //! was relative to the others. Before a result is returned it is scanned and parsed again
 //! and compared with the input (same tokens, same comments, same doc comments on the same
@@ -10,10 +11,10 @@
 //! [`format_files`] (files on disk, in place or as a check).
 
 mod layout;
-pub(crate) mod lex;
 
 use crate::check::{Diagnostic, SourceFile};
 use crate::syntax::ast::{self, Expr, ExprKind, ItemKind, RewardItem, RewardSum, TaskItem};
+use crate::syntax::lex;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -44,11 +45,11 @@ pub fn format_text(path: &Path, text: &str) -> Result<String, Vec<Diagnostic>> {
         .at(&file, ast::Span::new(at, at), "here")
         .with_help("the file is left as it is; please report this as a bug with the file")]
     };
-    let toks = lex::scan(text).map_err(|e| refuse("a byte it cannot read", e.at))?;
+    let toks = lex::scan(text).map_err(|at| refuse("a byte it cannot read", at))?;
     let signs = binary_signs(&ast);
     let out = layout::layout(&toks, &signs);
     // The safety net: the same tokens, the same comments, the same documentation.
-    let again = lex::scan(&out).map_err(|e| refuse("an unreadable result", e.at))?;
+    let again = lex::scan(&out).map_err(|at| refuse("an unreadable result", at))?;
     let key = |t: &lex::Tok<'_>| (t.kind, normalize(t));
     if let Some(k) = toks
         .iter()

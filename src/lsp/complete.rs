@@ -5,7 +5,7 @@
 //! components, entities and built-in functions with their signatures.
 
 use super::symbols::{NameKind, Symbols};
-use crate::fmt::lex::{self, Kind, Tok};
+use crate::syntax::lex::{self, Kind, Tok};
 use crate::vocab::keys::{PARAMS, SCENE};
 use lsp_types::{CompletionItem, CompletionItemKind, Documentation, InsertTextFormat};
 

@@ -1,10 +1,12 @@
-//! Text → syntax tree. The pest grammar (`grammar/kcac.pest`), a cheap lexical pre-scan that
-//! bounds nesting before pest recurses, and the builder that turns pest pairs into the
+//! Text → syntax tree. The pest grammar (`grammar/kcac.pest`), the lexical grammar's token
+//! scan ([`lex`], which the formatter reads too) and a pre-scan over it that bounds nesting
+//! before pest recurses, and the builder that turns pest pairs into the
 //! spanned [`ast`] (with a Pratt parser for expressions). Errors are data ([`SyntaxError`]).
 
 pub mod ast;
 mod build;
 mod error;
+pub mod lex;
 mod prescan;
 
 pub use ast::Span;
