@@ -84,11 +84,11 @@ fn main() {
     let reps = 20;
     let t = thread_cpu();
     for _ in 0..reps {
-        let (p, d) = kcac::plan::check_and_schedule_source(&path, &text);
+        let s = kcac::plan::check_and_schedule_source(&path, &text, &|_| None);
         assert!(
-            p.is_some() && d.is_empty(),
+            s.compilation.is_some() && s.diagnostics.is_empty(),
             "{:?}",
-            d.first().map(|d| d.to_string())
+            s.diagnostics.first().map(|d| d.to_string())
         );
     }
     let check_ms = (thread_cpu() - t) / reps as f64 * 1e3;

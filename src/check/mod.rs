@@ -162,8 +162,8 @@ pub fn load_program(path: &Path) -> Result<Program, Vec<Diagnostic>> {
 /// Check a root file whose text is given (imports are read from disk, relative to
 /// `path`'s directory). Returns the program (if clean) and every diagnostic.
 pub fn check_source(path: &Path, text: &str) -> (Option<Program>, Vec<Diagnostic>) {
-    let b = check_buffer(path, text, &|_| None);
-    (b.program, b.diagnostics)
+    let (program, diagnostics, _) = check_text(path, text, &|_| None, false);
+    (program, diagnostics)
 }
 
 /// What [`check_buffer`] found.
@@ -180,6 +180,22 @@ pub struct BufferCheck {
 /// Check a root file whose text is given; its imports are read through `overlay` first
 /// (the editor's open buffers), then from disk, relative to `path`'s directory.
 pub fn check_buffer(path: &Path, text: &str, overlay: Overlay<'_>) -> BufferCheck {
+    let (program, diagnostics, names) = check_text(path, text, overlay, true);
+    BufferCheck {
+        program,
+        diagnostics,
+        names: names.unwrap_or_default(),
+    }
+}
+
+/// A root text checked; the name index only when asked for (it costs a pass over every
+/// file's tree, which `check_source`'s callers do not read).
+fn check_text(
+    path: &Path,
+    text: &str,
+    overlay: Overlay<'_>,
+    want_names: bool,
+) -> (Option<Program>, Vec<Diagnostic>, Option<names::NameIndex>) {
     let mut session = Session::with_overlay(overlay);
     let root = session.add_text(path, text.to_string());
     let closure = session.closure(root);
@@ -189,9 +205,6 @@ pub fn check_buffer(path: &Path, text: &str, overlay: Overlay<'_>) -> BufferChec
     let mut seen = HashSet::new();
     let mut diagnostics = Vec::new();
     dedup_into(&mut diagnostics, &mut seen, all);
-    BufferCheck {
-        program,
-        diagnostics,
-        names: session.into_names(&closure),
-    }
+    let names = want_names.then(|| session.into_names(&closure));
+    (program, diagnostics, names)
 }

@@ -49,11 +49,27 @@ impl Tok<'_> {
     }
 }
 
-/// Multi-character operators first: the scan takes the longest match.
+/// The operators and brackets, multi-character ones first (the scan takes the longest).
+#[cfg(test)]
 const PUNCT: &[&str] = &[
     "..=", "..", "=>", "<=", ">=", "==", "!=", "(", ")", "[", "]", "{", "}", ",", "=", "+", "-",
     "*", "/", "<", ">", ".",
 ];
+
+/// The length of the operator or bracket at `i`, the longest that matches (`PUNCT`, by its
+/// first byte: this runs on every token the parser's pre-scan sees).
+fn punct_len(bytes: &[u8], i: usize) -> Option<usize> {
+    let next = bytes.get(i + 1).copied();
+    match bytes[i] {
+        b'.' if next == Some(b'.') && bytes.get(i + 2) == Some(&b'=') => Some(3),
+        b'.' if next == Some(b'.') => Some(2),
+        b'=' if matches!(next, Some(b'>' | b'=')) => Some(2),
+        b'<' | b'>' | b'!' if next == Some(b'=') => Some(2),
+        b'(' | b')' | b'[' | b']' | b'{' | b'}' | b',' | b'=' | b'+' | b'-' | b'*' | b'/'
+        | b'<' | b'>' | b'.' => Some(1),
+        _ => None,
+    }
+}
 
 /// A comment or string that never closes; `at` is where it opens.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -210,9 +226,9 @@ impl<'t> Tokens<'t> {
                     }
                     Kind::Word
                 }
-                _ => match PUNCT.iter().find(|p| text[i..].starts_with(**p)) {
-                    Some(p) => {
-                        i += p.len();
+                _ => match punct_len(bytes, i) {
+                    Some(n) => {
+                        i += n;
                         Kind::Punct
                     }
                     None => {
@@ -248,6 +264,20 @@ mod tests {
 
     fn texts(s: &str) -> Vec<&str> {
         scan(s).unwrap().into_iter().map(|t| t.text).collect()
+    }
+
+    #[test]
+    fn every_operator_is_one_token_and_the_longest_wins() {
+        for p in PUNCT {
+            assert_eq!(punct_len(p.as_bytes(), 0), Some(p.len()), "{p}");
+            let with = format!("{p}x");
+            assert_eq!(texts(&with), [*p, "x"]);
+        }
+        assert_eq!(punct_len(b"!", 0), None);
+        assert_eq!(
+            texts("a..=b<=c=>d!=e"),
+            ["a", "..=", "b", "<=", "c", "=>", "d", "!=", "e"]
+        );
     }
 
     #[test]
