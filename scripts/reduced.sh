@@ -68,7 +68,8 @@ main() {
             for c in lift_shaped lift_shaped_demos_bc lift_shaped_starts lift_height lift_ramp lift_height_long ladder_lift_height ladder_lift_height_long pick_rise_long stack_place_long; do arm shaped.kcac "$c"; done
             for c in pick_place_long lift_pick; do arm pick_place.kcac "$c"; done
             arm pick_wide.kcac pick_wide_long
-            arm ladder_pick.kcac ladder_lift_pick ;;
+            arm ladder_pick.kcac ladder_lift_pick
+            arm stack_chain.kcac lift_pick_stack ;;
         paper_bc)
             # The paper-shaped B and C: not learnable at this budget (docs/results.md).
             arm reduced.kcac ladder_pick
