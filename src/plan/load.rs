@@ -367,9 +367,19 @@ impl Validator {
         });
     }
 
+    /// Every check of a plan, one part of the schema after another.
     fn plan(&mut self, plan: &Plan) {
+        self.scene(&plan.scene);
+        self.components(plan);
+        self.tasks(plan);
+        self.similarity(plan);
+        self.stages(plan);
+        self.seeds_and_evaluation(plan);
+    }
+
+    /// The scene's rates and its action mode's settings.
+    fn scene(&mut self, scene: &crate::plan::ir::Scene) {
         let root = JsonPath::root();
-        let scene = &plan.scene;
         if scene.physics_hz == 0 || scene.skip_frame == 0 {
             self.bad(
                 root.key("scene"),
@@ -402,8 +412,11 @@ impl Validator {
             ),
             _ => {}
         }
+    }
 
-        // Basis and components.
+    /// The basis (each component once) and the components, in the basis's order.
+    fn components(&mut self, plan: &Plan) {
+        let root = JsonPath::root();
         let mut seen = HashSet::new();
         for (i, name) in plan.basis.iter().enumerate() {
             if !seen.insert(name.as_str()) {
@@ -436,8 +449,12 @@ impl Validator {
             }
             self.expr(&c.expr, p.key("expr"));
         }
+    }
 
-        // Tasks.
+    /// Each task: unique, its reward over the basis, the presence vector that reward gives,
+    /// placements, success, scale and episode length.
+    fn tasks(&mut self, plan: &Plan) {
+        let root = JsonPath::root();
         let basis: HashSet<&str> = plan.basis.iter().map(String::as_str).collect();
         let mut task_names = HashSet::new();
         for (i, t) in plan.tasks.iter().enumerate() {
@@ -508,8 +525,11 @@ impl Validator {
                 );
             }
         }
+    }
 
-        // Similarity.
+    /// The similarity metric and matrix: the one the tasks' rewards give.
+    fn similarity(&mut self, plan: &Plan) {
+        let root = JsonPath::root();
         let sp = root.key("similarity");
         let metric = Metric::from_name(&plan.similarity.metric);
         if metric.is_none() {
@@ -593,8 +613,12 @@ impl Validator {
                 }
             }
         }
+    }
 
-        // Stages.
+    /// Each stage: a defined task, lengths that agree, params, provenance.
+    fn stages(&mut self, plan: &Plan) {
+        let root = JsonPath::root();
+        let task_names: HashSet<&str> = plan.tasks.iter().map(|t| t.name.as_str()).collect();
         for (i, st) in plan.stages.iter().enumerate() {
             let p = root.key("stages").index(i);
             let task = plan.tasks.iter().find(|t| t.name == st.task);
@@ -684,7 +708,11 @@ impl Validator {
                 }
             }
         }
+    }
 
+    /// Seeds once each, at least one for a plan with stages; evaluation episodes.
+    fn seeds_and_evaluation(&mut self, plan: &Plan) {
+        let root = JsonPath::root();
         let mut seeds = HashSet::new();
         for (i, s) in plan.seeds.iter().enumerate() {
             if !seeds.insert(*s) {
