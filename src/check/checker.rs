@@ -10,39 +10,9 @@ use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// The kinds of named declarations; each kind is its own namespace.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(crate) enum Kind {
-    Component,
-    Task,
-    Params,
-    Rules,
-    Curriculum,
-    Generate,
-}
-
-impl Kind {
-    pub fn word(self) -> &'static str {
-        match self {
-            Kind::Component => "component",
-            Kind::Task => "task",
-            Kind::Params => "params set",
-            Kind::Rules => "rules",
-            Kind::Curriculum => "curriculum",
-            Kind::Generate => "generate block",
-        }
-    }
-    pub fn article(self) -> &'static str {
-        match self {
-            Kind::Component => "a component",
-            Kind::Task => "a task",
-            Kind::Params => "a params set",
-            Kind::Rules => "a rules block",
-            Kind::Curriculum => "a curriculum",
-            Kind::Generate => "a generate block",
-        }
-    }
-}
+/// The kinds of named declarations, each its own namespace: the name index's, so that the
+/// checker and the editor cannot disagree on what a name can name.
+pub(crate) use super::names::NameKind as Kind;
 
 /// One declaration: which file (program-local index), its item and its node.
 pub(crate) struct Decl<'a, T> {
@@ -147,7 +117,7 @@ impl<'a> Checker<'a> {
             let (first_file, first_span) = self.decl_site(kind, first);
             let mut d = Diagnostic::error(
                 "kcac::name::duplicate",
-                format!("the {} `{}` is declared twice", kind.word(), name.name),
+                format!("the {} `{}` is declared twice", kind.noun(), name.name),
             )
             .at(&self.files[file], name.span, "declared again here");
             if first_file == file {
@@ -178,6 +148,7 @@ impl<'a> Checker<'a> {
             Kind::Rules => (self.rules[i].file, self.rules[i].node.name.span),
             Kind::Curriculum => (self.curricula[i].file, self.curricula[i].node.name.span),
             Kind::Generate => (self.generates[i].file, self.generates[i].node.name.span),
+            Kind::Sweep => (self.sweeps[i].file, self.sweeps[i].node.name.span),
         }
     }
 
@@ -278,8 +249,8 @@ impl<'a> Checker<'a> {
             "kcac::name::unknown",
             file,
             ident.span,
-            format!("unknown {} `{}`", kind.word(), ident.name),
-            format!("no {} has this name", kind.word()),
+            format!("unknown {} `{}`", kind.noun(), ident.name),
+            format!("no {} has this name", kind.noun()),
         );
         if let Some(h) = help {
             d.help = Some(h);
@@ -389,7 +360,7 @@ impl<'a> Checker<'a> {
             };
             let d = Diagnostic::warning(
                 code,
-                format!("the {} `{}` is never used", kind.word(), name.name),
+                format!("the {} `{}` is never used", kind.noun(), name.name),
             )
             .at(&self.files[root_file], name.span, what)
             .with_help(help);

@@ -25,6 +25,33 @@ pub enum NameKind {
 }
 
 impl NameKind {
+    /// The noun the checker's messages use ("the params set `x` is never used").
+    pub fn noun(self) -> &'static str {
+        match self {
+            NameKind::Component => "component",
+            NameKind::Task => "task",
+            NameKind::Params => "params set",
+            NameKind::Rules => "rules",
+            NameKind::Curriculum => "curriculum",
+            NameKind::Generate => "generate block",
+            NameKind::Sweep => "sweep",
+        }
+    }
+
+    /// The noun with its article ("a params set").
+    pub fn article(self) -> &'static str {
+        match self {
+            NameKind::Component => "a component",
+            NameKind::Task => "a task",
+            NameKind::Params => "a params set",
+            NameKind::Rules => "a rules block",
+            NameKind::Curriculum => "a curriculum",
+            NameKind::Generate => "a generate block",
+            NameKind::Sweep => "a sweep",
+        }
+    }
+
+    /// The keyword that declares it (hover headings, the editor's outline).
     pub fn word(self) -> &'static str {
         match self {
             NameKind::Component => "component",

@@ -340,8 +340,8 @@ impl Checker<'_> {
                     code,
                     file,
                     v.span,
-                    format!("unknown {} `{}`", kind.word(), v.name),
-                    format!("no {} has this name", kind.word()),
+                    format!("unknown {} `{}`", kind.noun(), v.name),
+                    format!("no {} has this name", kind.noun()),
                 );
                 e.help = help;
                 ok = false;
