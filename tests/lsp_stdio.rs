@@ -183,20 +183,22 @@ fn a_session_over_stdio() {
     assert_eq!(c.stop(), Some(0));
 }
 
-#[test]
-fn an_error_in_an_import_is_reported_in_that_file() {
+/// `main.kcac` and the `lib.kcac` it imports, on disk in a new directory, and their URIs.
+fn main_and_lib(main_text: &str, lib_text: &str) -> (tempfile::TempDir, String, String) {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("lib.kcac"),
-        "component a = dist(tips, block_3)\n",
-    )
-    .unwrap();
-    let main_text = "import \"lib.kcac\"\ntask t { reward = 1 a  success = a < 0.1 }\n";
+    std::fs::write(dir.path().join("lib.kcac"), lib_text).unwrap();
     std::fs::write(dir.path().join("main.kcac"), main_text).unwrap();
     let (u, lib_u) = (
         uri(&dir.path().join("main.kcac")),
         uri(&dir.path().join("lib.kcac")),
     );
+    (dir, u, lib_u)
+}
+
+#[test]
+fn an_error_in_an_import_is_reported_in_that_file() {
+    let main_text = "import \"lib.kcac\"\ntask t { reward = 1 a  success = a < 0.1 }\n";
+    let (_dir, u, lib_u) = main_and_lib(main_text, "component a = dist(tips, block_3)\n");
     let mut c = Client::start(0);
     open(&mut c, &u, main_text);
     let d = c.wait_for("textDocument/publishDiagnostics", |p| {
@@ -221,18 +223,8 @@ fn an_error_in_an_import_is_reported_in_that_file() {
 /// closing the buffer goes back to the disk.
 #[test]
 fn an_open_import_is_read_from_its_buffer() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("lib.kcac"),
-        "component a = dist(tips, block_2)\n",
-    )
-    .unwrap();
     let main_text = "import \"lib.kcac\"\ntask t { reward = 1 b  success = b < 0.1 }\n";
-    std::fs::write(dir.path().join("main.kcac"), main_text).unwrap();
-    let (u, lib_u) = (
-        uri(&dir.path().join("main.kcac")),
-        uri(&dir.path().join("lib.kcac")),
-    );
+    let (_dir, u, lib_u) = main_and_lib(main_text, "component a = dist(tips, block_2)\n");
     let mut c = Client::start(0);
     // On disk, `b` is not declared.
     open(&mut c, &u, main_text);
