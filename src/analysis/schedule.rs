@@ -211,76 +211,8 @@ pub fn schedule(
         return Err(errors);
     }
 
-    // One fired arm per consecutive pair (None without rules, or when no arm holds).
-    let metric = rules.map(|r| r.metric).unwrap_or_default();
-    let mut fired: Vec<Option<Fired>> = Vec::with_capacity(cur.stages.len().saturating_sub(1));
-    for (i, pair) in cur.stages.windows(2).enumerate() {
-        let Some(set) = rules else {
-            fired.push(None);
-            continue;
-        };
-        let s = cx.vectors.sim(metric, indices[i], indices[i + 1]);
-        match set.arm_for(s) {
-            Some(arm) => fired.push(Some(Fired {
-                arm,
-                from: pair[0].task.clone(),
-                to: pair[1].task.clone(),
-                similarity: s,
-            })),
-            None => {
-                // Only a hand-built rule set gets here: the checker rejects gaps.
-                let needed = !matches!(pair[0].length, Some(Length::Episodes { .. }))
-                    || pair[1].with.is_none();
-                if needed {
-                    errors.push(err(
-                        K::NoArm,
-                        pair[1].loc,
-                        &format!("no arm holds {s:.3}"),
-                        format!(
-                            "no arm of rules `{}` holds similarity {:.3} of `{}` → `{}`",
-                            set.name, s, pair[0].task, pair[1].task
-                        ),
-                        Some("make the rules cover 0..=1 without gaps"),
-                    ));
-                }
-                fired.push(None);
-            }
-        }
-    }
-
-    let default_params: Result<ParamsChoice, ScheduleError> = match &cur.default {
-        None => Ok((
-            builtin_default(),
-            Vec::new(),
-            Origin::Default {
-                line: None,
-                file: None,
-            },
-        )),
-        Some(d) => match cx.params_set(&d.name) {
-            Some(p) => {
-                let (params, filled) = p.resolve();
-                Ok((
-                    params,
-                    filled,
-                    Origin::Default {
-                        line: Some(d.loc.line),
-                        file: cx.file(d.loc),
-                    },
-                ))
-            }
-            None => Err(err(
-                K::UnknownParams,
-                d.loc,
-                "not declared",
-                format!(
-                    "`default {}`: no params set `{}` is declared",
-                    d.name, d.name
-                ),
-                None,
-            )),
-        },
-    };
+    let fired = fire_arms(cur, cx, rules, &indices, &mut errors);
+    let default_params = default_params(cur, cx);
 
     let last = cur.stages.len() - 1;
     let mut stages = Vec::with_capacity(cur.stages.len());
@@ -430,53 +362,7 @@ pub fn schedule(
             }
         };
 
-        // Params.
-        let params: Option<ParamsChoice> = if let Some(w) = &st.with {
-            match cx.params_set(&w.name) {
-                Some(p) => {
-                    let (params, filled) = p.resolve();
-                    Some((params, filled, cx.explicit(w.loc)))
-                }
-                None => {
-                    errors.push(err(
-                        K::UnknownParams,
-                        w.loc,
-                        "not declared",
-                        format!("`with {}`: no params set `{}` is declared", w.name, w.name),
-                        None,
-                    ));
-                    None
-                }
-            }
-        } else if let Some((f, set)) = arm_in.filter(|(f, set)| set.arms[f.arm].next.is_some()) {
-            let next = set.arms[f.arm].next.as_deref().expect("filtered on next");
-            match cx.params_set(next) {
-                Some(p) => {
-                    let (params, filled) = p.resolve();
-                    Some((params, filled, cx.derived(set, f)))
-                }
-                None => {
-                    errors.push(err(
-                        K::UnknownParams,
-                        set.arms[f.arm].loc,
-                        "not declared",
-                        format!("rule arm names params `{next}`, which are not declared"),
-                        None,
-                    ));
-                    None
-                }
-            }
-        } else {
-            match &default_params {
-                Ok(d) => Some(d.clone()),
-                Err(e) => {
-                    if !errors.contains(e) {
-                        errors.push(e.clone());
-                    }
-                    None
-                }
-            }
-        };
+        let params = stage_params(cx, st, arm_in, &default_params, &mut errors);
 
         let (Some(transition), Some((params, filled, params_origin))) = (transition, params) else {
             continue;
@@ -511,6 +397,153 @@ pub fn schedule(
         Ok(stages)
     } else {
         Err(errors)
+    }
+}
+
+/// One fired arm per consecutive pair of stages (None without rules, or when no arm holds).
+fn fire_arms(
+    cur: &Curriculum,
+    cx: &ScheduleContext<'_>,
+    rules: Option<&Rules>,
+    indices: &[usize],
+    errors: &mut Vec<ScheduleError>,
+) -> Vec<Option<Fired>> {
+    let metric = rules.map(|r| r.metric).unwrap_or_default();
+    let mut fired: Vec<Option<Fired>> = Vec::with_capacity(cur.stages.len().saturating_sub(1));
+    for (i, pair) in cur.stages.windows(2).enumerate() {
+        let Some(set) = rules else {
+            fired.push(None);
+            continue;
+        };
+        let s = cx.vectors.sim(metric, indices[i], indices[i + 1]);
+        match set.arm_for(s) {
+            Some(arm) => fired.push(Some(Fired {
+                arm,
+                from: pair[0].task.clone(),
+                to: pair[1].task.clone(),
+                similarity: s,
+            })),
+            None => {
+                // Only a hand-built rule set gets here: the checker rejects gaps.
+                let needed = !matches!(pair[0].length, Some(Length::Episodes { .. }))
+                    || pair[1].with.is_none();
+                if needed {
+                    errors.push(err(
+                        K::NoArm,
+                        pair[1].loc,
+                        &format!("no arm holds {s:.3}"),
+                        format!(
+                            "no arm of rules `{}` holds similarity {:.3} of `{}` → `{}`",
+                            set.name, s, pair[0].task, pair[1].task
+                        ),
+                        Some("make the rules cover 0..=1 without gaps"),
+                    ));
+                }
+                fired.push(None);
+            }
+        }
+    }
+
+    fired
+}
+
+/// The curriculum's `default` params set resolved, or the built-in default without one.
+/// (Computed once per curriculum and read by every stage that falls back on it, so the
+/// error's size does not matter.)
+#[allow(clippy::result_large_err)]
+fn default_params(
+    cur: &Curriculum,
+    cx: &ScheduleContext<'_>,
+) -> Result<ParamsChoice, ScheduleError> {
+    match &cur.default {
+        None => Ok((
+            builtin_default(),
+            Vec::new(),
+            Origin::Default {
+                line: None,
+                file: None,
+            },
+        )),
+        Some(d) => match cx.params_set(&d.name) {
+            Some(p) => {
+                let (params, filled) = p.resolve();
+                Ok((
+                    params,
+                    filled,
+                    Origin::Default {
+                        line: Some(d.loc.line),
+                        file: cx.file(d.loc),
+                    },
+                ))
+            }
+            None => Err(err(
+                K::UnknownParams,
+                d.loc,
+                "not declared",
+                format!(
+                    "`default {}`: no params set `{}` is declared",
+                    d.name, d.name
+                ),
+                None,
+            )),
+        },
+    }
+}
+
+/// A stage's params: its `with`, else the `next` of the arm that fired into it, else the
+/// curriculum's default.
+fn stage_params(
+    cx: &ScheduleContext<'_>,
+    st: &crate::check::model::Stage,
+    arm_in: Option<(&Fired, &Rules)>,
+    default_params: &Result<ParamsChoice, ScheduleError>,
+    errors: &mut Vec<ScheduleError>,
+) -> Option<ParamsChoice> {
+    if let Some(w) = &st.with {
+        match cx.params_set(&w.name) {
+            Some(p) => {
+                let (params, filled) = p.resolve();
+                Some((params, filled, cx.explicit(w.loc)))
+            }
+            None => {
+                errors.push(err(
+                    K::UnknownParams,
+                    w.loc,
+                    "not declared",
+                    format!("`with {}`: no params set `{}` is declared", w.name, w.name),
+                    None,
+                ));
+                None
+            }
+        }
+    } else if let Some((f, set)) = arm_in.filter(|(f, set)| set.arms[f.arm].next.is_some()) {
+        let next = set.arms[f.arm].next.as_deref().expect("filtered on next");
+        match cx.params_set(next) {
+            Some(p) => {
+                let (params, filled) = p.resolve();
+                Some((params, filled, cx.derived(set, f)))
+            }
+            None => {
+                errors.push(err(
+                    K::UnknownParams,
+                    set.arms[f.arm].loc,
+                    "not declared",
+                    format!("rule arm names params `{next}`, which are not declared"),
+                    None,
+                ));
+                None
+            }
+        }
+    } else {
+        match &default_params {
+            Ok(d) => Some(d.clone()),
+            Err(e) => {
+                if !errors.contains(e) {
+                    errors.push(e.clone());
+                }
+                None
+            }
+        }
     }
 }
 
