@@ -112,6 +112,33 @@ fn extends_replaces_placements_in_place_and_inherits_the_rest() {
 }
 
 #[test]
+fn yaw_is_a_turn_in_degrees_from_0_to_180() {
+    let p = ok(&format!(
+        "{LIB}task a {{ block_2 = init(block_2) jitter 0.02 yaw 45  reward = 1 goal2  success = goal2 }}\n\
+         task b {{ goal_2 = [0, 0, 0.1] yaw 180  reward = 1 goal2  success = goal2 }}"
+    ));
+    let a = &p.task("a").unwrap().placements[0];
+    assert_eq!(a.jitter.as_ref().map(|j| j.text.as_str()), Some("0.02"));
+    assert_eq!(a.yaw.as_ref().map(|y| y.text.as_str()), Some("45"));
+    let b = &p.task("b").unwrap().placements[0];
+    assert_eq!((b.jitter.as_ref(), b.yaw.as_ref().map(|y| y.value)), (None, Some(180.0)));
+    for bad in ["-5", "181"] {
+        let found = codes(&format!(
+            "{LIB}task a {{ block_2 = init(block_2) yaw {bad}  reward = 1 goal2  success = goal2 }}"
+        ));
+        assert!(
+            found.iter().any(|(code, m)| *code == "kcac::value::range" && m.contains("`yaw`")),
+            "{bad}: {found:?}"
+        );
+    }
+    // `yaw` comes after `jitter`, as the grammar writes it.
+    let found = codes(&format!(
+        "{LIB}task a {{ block_2 = init(block_2) yaw 5 jitter 0.02  reward = 1 goal2  success = goal2 }}"
+    ));
+    assert!(found.iter().any(|(code, _)| code.starts_with("kcac::parse")), "{found:?}");
+}
+
+#[test]
 fn the_scene_sets_the_control_rate() {
     let p = ok(&format!("scene {{ physics_hz 500 skip_frame 5 }}\n{LIB}task t {{ reward = 1 goal2 success = goal2 }}"));
     assert_eq!((p.scene.physics_hz, p.scene.skip_frame), (500, 5));

@@ -62,6 +62,7 @@ fn jitter_is_drawn_from_the_reset_seed() {
             entity: Entity::Block2,
             position: call(Builtin::Init, vec![ent(Entity::Block2)]),
             jitter_xy: Some(Num::parse("0.02").unwrap()),
+            yaw_deg: None,
         },
     );
     let plan = plan_with(vec![task]);
@@ -80,6 +81,49 @@ fn jitter_is_drawn_from_the_reset_seed() {
         let d = (p[0] - 0.01).hypot(p[1] - 0.08);
         assert!(d <= 0.02 + 1e-6, "{p:?}");
     }
+}
+
+#[test]
+fn yaw_turns_the_block_about_z_by_the_reset_seed_and_leaves_the_offset_as_it_was() {
+    let placed = |yaw: Option<&str>| {
+        let mut task = stack_task(20);
+        task.placements.insert(
+            0,
+            kcac::plan::Placement {
+                entity: Entity::Block2,
+                position: call(Builtin::Init, vec![ent(Entity::Block2)]),
+                jitter_xy: Some(Num::parse("0.02").unwrap()),
+                yaw_deg: yaw.map(|y| Num::parse(y).unwrap()),
+            },
+        );
+        TaskEnv::new(&plan_with(vec![task]), "stack").unwrap()
+    };
+    let (mut plain, mut turned) = (placed(None), placed(Some("45")));
+    let mut o = obs();
+    let mut turns = Vec::new();
+    for seed in 0..20 {
+        plain.reset(seed, &mut o).unwrap();
+        turned.reset(seed, &mut o).unwrap();
+        let (p, t) = (
+            plain.initial_observables().blocks[1],
+            turned.initial_observables().blocks[1],
+        );
+        // The turn is drawn after the offset: the same position as without `yaw`.
+        for k in 0..3 {
+            assert!((p.position[k] - t.position[k]).abs() < 1e-4, "{p:?} {t:?}");
+        }
+        assert_eq!(p.orientation, [0.0, 0.0, 0.0, 1.0]);
+        let [x, y, z, w] = t.orientation;
+        assert!(x.abs() < 1e-4 && y.abs() < 1e-4, "a turn about z only: {t:?}");
+        let turn = 2.0 * z.atan2(w);
+        assert!(turn.abs() <= 45f64.to_radians() + 1e-4, "{turn}");
+        turns.push(turn);
+    }
+    // Drawn per seed: both signs, and the same again for the same seed.
+    assert!(turns.iter().any(|t| *t > 0.1) && turns.iter().any(|t| *t < -0.1), "{turns:?}");
+    turned.reset(3, &mut o).unwrap();
+    let again = turned.initial_observables().blocks[1].orientation;
+    assert!((2.0 * again[2].atan2(again[3]) - turns[3]).abs() < 1e-6);
 }
 
 #[test]
@@ -102,6 +146,7 @@ fn a_goal_outside_the_arena_is_a_setup_error() {
         entity: Entity::Goal2,
         position: vec3("0.14", "0", "0.0975"),
         jitter_xy: Some(Num::parse("0.1").unwrap()),
+        yaw_deg: None,
     });
     let plan = plan_with(vec![task]);
     let mut env = TaskEnv::new(&plan, "stack").unwrap();

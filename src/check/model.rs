@@ -231,6 +231,8 @@ pub struct Placement {
     pub position: reward::Expr,
     /// Radius (m) of the x-y disk of the per-episode random offset.
     pub jitter: Option<Num>,
+    /// Largest per-episode random turn about z (degrees; uniform in [-yaw, yaw]).
+    pub yaw: Option<Num>,
     pub loc: Loc,
 }
 

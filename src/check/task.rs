@@ -263,11 +263,22 @@ impl Checker<'_> {
                             own.ok = false;
                         }
                     }
+                    if let Some(y) = &p.yaw {
+                        if !(0.0..=180.0).contains(&y.num.value) {
+                            self.range(
+                                file,
+                                y.span,
+                                "`yaw` is the largest turn about z in degrees, from 0 to 180",
+                            );
+                            own.ok = false;
+                        }
+                    }
                     match position {
                         Some(position) => own.placements.push(model::Placement {
                             entity,
                             position,
                             jitter: p.jitter.as_ref().map(|j| j.num.clone()),
+                            yaw: p.yaw.as_ref().map(|y| y.num.clone()),
                             loc: self.loc(file, p.span),
                         }),
                         None => own.ok = false,

@@ -69,7 +69,9 @@ const TOP_KEYWORDS: &[&str] = &[
     "generate",
     "sweep",
 ];
-const TASK_KEYWORDS: &[&str] = &["reward", "success", "episode", "jitter", "when", "else"];
+const TASK_KEYWORDS: &[&str] = &[
+    "reward", "success", "episode", "jitter", "yaw", "when", "else",
+];
 const CURRICULUM_KEYWORDS: &[&str] = &[
     "stage", "for", "until", "with", "transfer", "seeds", "evaluate", "rules", "default",
 ];

@@ -396,6 +396,7 @@ pub fn ordered_placements(placements: &[m::Placement]) -> Vec<Placement> {
         entity: p.entity,
         position: p.position.clone(),
         jitter_xy: p.jitter.clone(),
+        yaw_deg: p.yaw.clone(),
     };
     let blocks = placements.iter().filter(|p| p.entity.is_block());
     let goals = placements.iter().filter(|p| !p.entity.is_block());

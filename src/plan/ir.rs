@@ -112,6 +112,10 @@ pub struct Placement {
     /// seed; absent means exactly `position`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jitter_xy: Option<Num>,
+    /// Uniform random turn about z in [-yaw_deg, yaw_deg] degrees, drawn from the episode's
+    /// seed after the offset; absent means no turn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw_deg: Option<Num>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -509,6 +509,11 @@ impl Validator {
                         self.bad(pp.key("jitter_xy"), "jitter must not be negative");
                     }
                 }
+                if let Some(y) = &pl.yaw_deg {
+                    if !(0.0..=180.0).contains(&y.value) {
+                        self.bad(pp.key("yaw_deg"), "yaw_deg must be from 0 to 180 degrees");
+                    }
+                }
                 self.expr(&pl.position, pp.key("position"));
             }
             self.expr(&t.success.expr, p.key("success").key("expr"));

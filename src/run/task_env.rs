@@ -112,6 +112,14 @@ impl TaskEnv {
                     )));
                 }
             }
+            if let Some(y) = &p.yaw_deg {
+                if !(0.0..=180.0).contains(&y.value) {
+                    return Err(setup(format!(
+                        "task `{task}`: the yaw of `{}` is not from 0 to 180 degrees",
+                        p.entity.name()
+                    )));
+                }
+            }
         }
         placements.extend(
             spec.placements
@@ -201,9 +209,17 @@ impl TaskEnv {
                     "the position of `{name}` is not finite: {pos:?}"
                 )));
             }
+            // Drawn after the offset, so a placement without `yaw` uses the stream as before.
+            let orientation = match (&p.yaw_deg, rng.as_deref_mut()) {
+                (Some(y), Some(rng)) => {
+                    let turn = y.value.to_radians() * (2.0 * rng.random::<f64>() - 1.0);
+                    [0.0, 0.0, (turn / 2.0).sin(), (turn / 2.0).cos()]
+                }
+                _ => IDENTITY,
+            };
             let pose = CubePose {
                 position: pos,
-                orientation: IDENTITY,
+                orientation,
             };
             match p.entity {
                 Entity::Block1 => layout.blocks[0] = pose,

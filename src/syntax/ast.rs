@@ -132,12 +132,15 @@ pub enum TaskItem {
     Episode(EpisodeDef),
 }
 
-/// `goal_2 = init(block_2) + [0, 0, 0.065]`, `block_2 = [0.01, 0.08, 0.0325] jitter 0.02`.
+/// `goal_2 = init(block_2) + [0, 0, 0.065]`, `block_2 = [0.01, 0.08, 0.0325] jitter 0.02`,
+/// `block_2 = init(block_2) jitter 0.02 yaw 45`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Placement {
     pub target: Ident,
     pub expr: Expr,
     pub jitter: Option<NumLit>,
+    /// Degrees: the yaw is drawn uniformly from [-yaw, yaw].
+    pub yaw: Option<NumLit>,
     pub span: Span,
 }
 

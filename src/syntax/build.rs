@@ -415,13 +415,20 @@ impl<'t> Builder<'t> {
                     let mut parts = q.into_inner();
                     let target = ident(parts.next().expect("placement target"));
                     let expr = self.expr(parts.next().expect("placement expr"));
-                    let jitter = parts
-                        .next()
-                        .map(|j| self.num(&j.into_inner().nth(1).expect("jitter value")));
+                    let (mut jitter, mut yaw) = (None, None);
+                    for part in parts {
+                        let slot = match part.as_rule() {
+                            Rule::jitter => &mut jitter,
+                            _ => &mut yaw,
+                        };
+                        let value = part.into_inner().nth(1).expect("jitter or yaw value");
+                        *slot = Some(self.num(&value));
+                    }
                     items.push(TaskItem::Placement(Placement {
                         target,
                         expr,
                         jitter,
+                        yaw,
                         span,
                     }));
                 }

@@ -45,6 +45,7 @@ pub fn place(entity: Entity, position: Expr) -> Placement {
         entity,
         position,
         jitter_xy: None,
+        yaw_deg: None,
     }
 }
 
