@@ -121,13 +121,18 @@ fn yaw_is_a_turn_in_degrees_from_0_to_180() {
     assert_eq!(a.jitter.as_ref().map(|j| j.text.as_str()), Some("0.02"));
     assert_eq!(a.yaw.as_ref().map(|y| y.text.as_str()), Some("45"));
     let b = &p.task("b").unwrap().placements[0];
-    assert_eq!((b.jitter.as_ref(), b.yaw.as_ref().map(|y| y.value)), (None, Some(180.0)));
+    assert_eq!(
+        (b.jitter.as_ref(), b.yaw.as_ref().map(|y| y.value)),
+        (None, Some(180.0))
+    );
     for bad in ["-5", "181"] {
         let found = codes(&format!(
             "{LIB}task a {{ block_2 = init(block_2) yaw {bad}  reward = 1 goal2  success = goal2 }}"
         ));
         assert!(
-            found.iter().any(|(code, m)| *code == "kcac::value::range" && m.contains("`yaw`")),
+            found
+                .iter()
+                .any(|(code, m)| *code == "kcac::value::range" && m.contains("`yaw`")),
             "{bad}: {found:?}"
         );
     }
@@ -135,7 +140,12 @@ fn yaw_is_a_turn_in_degrees_from_0_to_180() {
     let found = codes(&format!(
         "{LIB}task a {{ block_2 = init(block_2) yaw 5 jitter 0.02  reward = 1 goal2  success = goal2 }}"
     ));
-    assert!(found.iter().any(|(code, _)| code.starts_with("kcac::parse")), "{found:?}");
+    assert!(
+        found
+            .iter()
+            .any(|(code, _)| code.starts_with("kcac::parse")),
+        "{found:?}"
+    );
 }
 
 #[test]

@@ -114,13 +114,19 @@ fn yaw_turns_the_block_about_z_by_the_reset_seed_and_leaves_the_offset_as_it_was
         }
         assert_eq!(p.orientation, [0.0, 0.0, 0.0, 1.0]);
         let [x, y, z, w] = t.orientation;
-        assert!(x.abs() < 1e-4 && y.abs() < 1e-4, "a turn about z only: {t:?}");
+        assert!(
+            x.abs() < 1e-4 && y.abs() < 1e-4,
+            "a turn about z only: {t:?}"
+        );
         let turn = 2.0 * z.atan2(w);
         assert!(turn.abs() <= 45f64.to_radians() + 1e-4, "{turn}");
         turns.push(turn);
     }
     // Drawn per seed: both signs, and the same again for the same seed.
-    assert!(turns.iter().any(|t| *t > 0.1) && turns.iter().any(|t| *t < -0.1), "{turns:?}");
+    assert!(
+        turns.iter().any(|t| *t > 0.1) && turns.iter().any(|t| *t < -0.1),
+        "{turns:?}"
+    );
     turned.reset(3, &mut o).unwrap();
     let again = turned.initial_observables().blocks[1].orientation;
     assert!((2.0 * again[2].atan2(again[3]) - turns[3]).abs() < 1e-6);
