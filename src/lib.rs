@@ -3,7 +3,8 @@
 //! One pipeline, one module per stage (see `HACKING.md`):
 //! `syntax` (pest → AST with spans) → `check` (names, types, rules) → `analysis`
 //! (similarity, M, G) → `plan` (the serde IR, the only thing the runner reads) →
-//! `run` (simulator + SAC + stage executor) → `report`.
+//! `run` (simulator + SAC + stage executor) → `report`; `rundir` is the run directory's
+//! contract (its files, rows and events), which `run` writes and the readers read.
 //! `reward` is the expression IR shared by the plan and the runner; `env` is the narrow
 //! environment interface that the simulator and the reference environments implement;
 //! `atomic` is the one crash-safe whole-file write every module uses.
@@ -26,6 +27,7 @@ pub mod report;
 pub mod reward;
 pub mod rl;
 pub mod run;
+pub mod rundir;
 pub mod sim;
 pub mod sweep;
 pub mod syntax;

@@ -27,25 +27,32 @@ const LAYERS: &[(&str, &[&str])] = &[
             "num", "vocab", "text", "syntax", "reward", "check", "analysis",
         ],
     ),
+    // The run directory's contract (files, rows, events): below the executor that writes it,
+    // so that its readers need not know the executor.
+    ("rundir", &["num", "vocab", "atomic", "plan"]),
     (
         "run",
         &[
-            "num", "vocab", "text", "atomic", "env", "reward", "sim", "rl", "plan",
+            "num", "vocab", "text", "atomic", "env", "reward", "sim", "rl", "plan", "rundir",
         ],
     ),
-    ("report", &["num", "vocab", "text", "atomic", "plan", "run"]),
+    (
+        "report",
+        &["num", "vocab", "text", "atomic", "plan", "rundir"],
+    ),
     // On top.
     // Drawing episodes (pure: poses → frames → GIF/PNG), and the report's episodes section.
     (
         "render",
         &[
-            "num", "vocab", "text", "atomic", "env", "reward", "sim", "plan", "run", "report",
+            "num", "vocab", "text", "atomic", "env", "reward", "sim", "plan", "rundir", "run",
+            "report",
         ],
     ),
     (
         "sweep",
         &[
-            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report",
+            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "rundir", "report",
         ],
     ),
     // Editor support: the formatter (tokens and comments, checked by reparsing) and the
@@ -59,7 +66,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "fit",
         &[
-            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "run", "report",
+            "num", "vocab", "text", "atomic", "check", "analysis", "plan", "rundir", "report",
             "sweep", "fmt",
         ],
     ),

@@ -8,9 +8,9 @@
 use super::frames::RenderOptions;
 use super::front::{record_episode, write_atomic, write_records, Outputs, RenderError};
 use crate::report::{self, Report, ReportError, ReportOptions};
-use crate::run::backends::STAGE_WEIGHTS;
+use crate::run::eval_seed;
 use crate::run::rollout::Policy;
-use crate::run::{eval_seed, RunDir};
+use crate::rundir::{RunDir, STAGE_WEIGHTS};
 use crate::text::file_stem;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -141,7 +141,7 @@ pub struct Report {
 /// The default report directory: `RUN_DIR/report` for one run, `./report` for several.
 pub fn default_out(dirs: &[PathBuf]) -> PathBuf {
     match dirs {
-        [one] => crate::run::RunDir::new(one).report_dir(),
+        [one] => crate::rundir::RunDir::new(one).report_dir(),
         _ => PathBuf::from("report"),
     }
 }

@@ -1,11 +1,12 @@
-//! Reading a run directory written by `kcacc run`, through the run's own contracts: the
-//! typed plan, the log rows (`run::EpisodeRow`, `run::EvalRow`, by header name) and the
-//! typed events (`run::Record`), at the paths `run::RunDir` names. Runs still in progress,
-//! or cut short by a crash, read fine: an incomplete trailing line is ignored.
+//! Reading a run directory written by `kcacc run`, through the run directory's contract
+//! (`rundir`): the typed plan, the log rows (`rundir::EpisodeRow`, `rundir::EvalRow`, by
+//! header name) and the typed events (`rundir::Record`), at the paths `rundir::RunDir` names.
+//! Runs still in progress, or cut short by a crash, read fine: an incomplete trailing line
+//! is ignored.
 
 use super::ReportError;
 use crate::plan::{Plan, Reduce, Stage, Transition};
-use crate::run::{self, LogError, LogReadError, RunDir};
+use crate::rundir::{self, LogError, LogReadError, RunDir};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -46,7 +47,7 @@ pub struct SeedData {
     pub wall_s: f64,
 }
 
-/// The columns of a [`run::EpisodeRow`] a report reads, kept as a `Copy` projection: a
+/// The columns of a [`rundir::EpisodeRow`] a report reads, kept as a `Copy` projection: a
 /// sweep's report holds every episode of every seed at once, and the full row (its task
 /// name, its component sums and the learner's losses) is 184 bytes against these 72, plus
 /// two heap allocations per episode.
@@ -67,7 +68,7 @@ pub struct EpisodeRec {
     pub elapsed_s: f64,
 }
 
-/// The columns of a [`run::EvalRow`] a report reads (as [`EpisodeRec`]).
+/// The columns of a [`rundir::EvalRow`] a report reads (as [`EpisodeRec`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvalRec {
     pub stage: usize,
@@ -210,7 +211,7 @@ fn stage_info(s: &Stage) -> StageInfo {
 }
 
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRec>, ReportError> {
-    Ok(run::read_episodes(path)?
+    Ok(rundir::read_episodes(path)?
         .rows
         .into_iter()
         .map(|r| EpisodeRec {
@@ -228,7 +229,7 @@ pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRec>, ReportError> {
 }
 
 pub fn read_evals(path: &Path) -> Result<Vec<EvalRec>, ReportError> {
-    Ok(run::read_evals(path)?
+    Ok(rundir::read_evals(path)?
         .into_iter()
         .map(|r| EvalRec {
             stage: r.stage,
@@ -244,12 +245,12 @@ pub fn read_evals(path: &Path) -> Result<Vec<EvalRec>, ReportError> {
 /// The seed's wall time if its events say it finished; `None` if not, or if it has no
 /// events yet.
 fn read_finished(path: &Path) -> Result<Option<f64>, ReportError> {
-    let text = match run::complete_text(path) {
+    let text = match rundir::complete_text(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(io(path)(e)),
     };
-    Ok(run::finished(&run::parse_events(&text, path)?))
+    Ok(rundir::finished(&rundir::parse_events(&text, path)?))
 }
 
 #[cfg(test)]
@@ -261,7 +262,7 @@ mod tests {
     fn records_are_a_fraction_of_the_run_rows() {
         use std::mem::size_of;
         assert_eq!(size_of::<EpisodeRec>(), 72);
-        assert!(size_of::<EpisodeRec>() * 2 <= size_of::<run::EpisodeRow>());
-        assert!(size_of::<EvalRec>() * 2 <= size_of::<run::EvalRow>());
+        assert!(size_of::<EpisodeRec>() * 2 <= size_of::<rundir::EpisodeRow>());
+        assert!(size_of::<EvalRec>() * 2 <= size_of::<rundir::EvalRow>());
     }
 }

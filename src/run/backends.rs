@@ -11,7 +11,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// File name of a stage's weights inside its `stage_<k>_<task>/` directory.
-pub use super::layout::STAGE_WEIGHTS;
+pub use crate::rundir::STAGE_WEIGHTS;
 
 /// The compute device named on the command line.
 pub fn device(name: &str) -> Result<Device, super::RunError> {

@@ -9,9 +9,9 @@
 
 use super::agent::Agent;
 use super::error::RunError;
-use super::files;
-use super::layout::{latest_dir, previous_dir, AGENT_DIR, PARTIAL_ACTIONS, STATE_JSON};
-use super::transition::Fired;
+use crate::rundir::{
+    self, latest_dir, previous_dir, Fired, AGENT_DIR, PARTIAL_ACTIONS, STATE_JSON,
+};
 use serde::{Deserialize, Serialize};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -87,15 +87,15 @@ pub fn save(
     agent: Option<&dyn Agent>,
     partial_actions: &[f32],
 ) -> Result<(), RunError> {
-    files::create_dir_all(checkpoints)?;
+    rundir::create_dir_all(checkpoints)?;
     let tmp = checkpoints.join(format!("latest.tmp-{}", std::process::id()));
     if tmp.exists() {
         fs::remove_dir_all(&tmp).map_err(|e| RunError::io("remove", &tmp, e))?;
     }
-    files::create_dir_all(&tmp)?;
+    rundir::create_dir_all(&tmp)?;
     if let Some(agent) = agent {
         let agent_dir = tmp.join(AGENT_DIR);
-        files::create_dir_all(&agent_dir)?;
+        rundir::create_dir_all(&agent_dir)?;
         agent.save_checkpoint(&agent_dir).map_err(|e| {
             RunError::Agent(format!(
                 "saving a checkpoint to {}: {e}",
@@ -108,10 +108,10 @@ pub fn save(
             .iter()
             .flat_map(|a| a.to_le_bytes())
             .collect();
-        files::write_atomic(&tmp.join(PARTIAL_ACTIONS), &bytes)?;
+        rundir::write_atomic(&tmp.join(PARTIAL_ACTIONS), &bytes)?;
     }
     let json = serde_json::to_vec_pretty(state).map_err(|e| RunError::Plan(e.to_string()))?;
-    files::write_atomic(&tmp.join(STATE_JSON), &json)?;
+    rundir::write_atomic(&tmp.join(STATE_JSON), &json)?;
 
     let latest = latest_dir(checkpoints);
     let previous = previous_dir(checkpoints);

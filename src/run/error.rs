@@ -1,6 +1,7 @@
 //! Why a run could not start or go on. Data; the CLI renders it.
 
 use crate::env::EnvError;
+use crate::rundir::DirError;
 use std::io;
 use std::path::PathBuf;
 
@@ -74,5 +75,20 @@ impl RunError {
 impl From<crate::plan::NotRunnable> for RunError {
     fn from(e: crate::plan::NotRunnable) -> RunError {
         RunError::Plan(e.to_string())
+    }
+}
+
+/// The run directory's refusals and failures, each as the variant of the same name and words
+/// (rows and events that cannot be formed, as they always were, as a plan not runnable).
+impl From<DirError> for RunError {
+    fn from(e: DirError) -> RunError {
+        match e {
+            DirError::Io { op, path, source } => RunError::Io { op, path, source },
+            DirError::Format(message) => RunError::Plan(message),
+            DirError::DifferentRun { dir, differs } => RunError::DifferentRun { dir, differs },
+            DirError::AlreadyStarted { dir } => RunError::AlreadyStarted { dir },
+            DirError::NotARunDir { dir } => RunError::NotARunDir { dir },
+            DirError::Resume { dir, what } => RunError::Resume { dir, what },
+        }
     }
 }

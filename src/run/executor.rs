@@ -6,20 +6,18 @@ use super::checkpoint::{
     self, AfterEpisode, LogLengths, PartialEpisode, SeedState, CHECKPOINT_FORMAT,
 };
 use super::error::RunError;
-use super::events::{
-    CheckpointKind, EnvErrorAt, Event, Events, InterruptedAt, LearnerConfig, Phase,
-};
-use super::files::{self, AppendLog};
-use super::layout::{self, Prepared, RunDir};
-use super::logs::{self, Ended, EpisodeRow, EvalRow};
 use super::params::sac_config;
 use super::progress::{Progress, SeedBar};
 use super::scripted::ScriptDriver;
 use super::seeds::{demo_seed, episode_seed, eval_seed, scripted_start};
 use super::signal::StopFlag;
-use super::transition::{EpisodeTally, Fired, TransitionTracker};
+use super::transition::{EpisodeTally, TransitionTracker};
 use crate::env::EnvError;
 use crate::plan::{Plan, Reduce, RunnablePlan, Stage, Task};
+use crate::rundir::{
+    self, AppendLog, CheckpointKind, Ended, EnvErrorAt, EpisodeRow, EvalRow, Event, Events, Fired,
+    InterruptedAt, LearnerConfig, Phase, Prepared, RunDir,
+};
 use std::collections::VecDeque;
 use std::fs;
 use std::path::PathBuf;
@@ -188,10 +186,10 @@ pub fn run(
         opts,
         obs_dim,
         act_dim,
-        plan_sha256: files::sha256_hex(&plan_bytes),
-        episodes_header: logs::plan_episodes_header(plan)?,
-        scripted_starts: logs::has_scripted_starts(plan),
-        evals_header: logs::evals_header()?,
+        plan_sha256: rundir::sha256_hex(&plan_bytes),
+        episodes_header: rundir::plan_episodes_header(plan)?,
+        scripted_starts: rundir::has_scripted_starts(plan),
+        evals_header: rundir::evals_header()?,
     };
 
     let jobs = match opts.jobs {
@@ -376,8 +374,8 @@ impl<'a> Worker<'a> {
     /// process died while the seed was starting): nothing to lose by starting it again.
     fn never_got_going(ctx: &Ctx<'_>, seed: u64) -> bool {
         let cps = ctx.dir.checkpoints(seed);
-        let no_checkpoint = !layout::latest_dir(&cps).join(layout::STATE_JSON).exists()
-            && !layout::previous_dir(&cps).join(layout::STATE_JSON).exists();
+        let no_checkpoint = !rundir::latest_dir(&cps).join(rundir::STATE_JSON).exists()
+            && !rundir::previous_dir(&cps).join(rundir::STATE_JSON).exists();
         let episodes = fs::metadata(ctx.dir.episodes(seed))
             .map(|m| m.len())
             .unwrap_or(0);
@@ -446,7 +444,7 @@ impl<'a> Worker<'a> {
 
     fn fresh(ctx: &'a Ctx<'a>, seed: u64) -> Result<Worker<'a>, RunError> {
         let dir = &ctx.dir;
-        files::create_dir_all(&dir.seed_dir(seed))?;
+        rundir::create_dir_all(&dir.seed_dir(seed))?;
         let logs = (
             AppendLog::create(&dir.episodes(seed), &ctx.episodes_header)?,
             AppendLog::create(&dir.evals(seed), &ctx.evals_header)?,
@@ -522,7 +520,7 @@ impl<'a> Worker<'a> {
         let config = sac_config(&ctx.plan.stages[state.stage].params);
         let mut agent = (ctx.agents)(ctx.obs_dim, ctx.act_dim, &config, seed)
             .map_err(agent_err("creating the learner"))?;
-        let agent_dir = loaded.dir.join(layout::AGENT_DIR);
+        let agent_dir = loaded.dir.join(rundir::AGENT_DIR);
         agent
             .load_checkpoint(&agent_dir)
             .map_err(|e| RunError::Resume {
@@ -567,7 +565,7 @@ impl<'a> Worker<'a> {
 
     fn emit(&mut self, event: Event) -> Result<(), RunError> {
         let elapsed = self.elapsed();
-        self.events.emit(event, elapsed)
+        Ok(self.events.emit(event, elapsed)?)
     }
 
     fn stage(&self) -> &'a Stage {
@@ -1045,7 +1043,7 @@ impl<'a> Worker<'a> {
             condition: fired,
         })?;
         let weights_dir = self.ctx.dir.stage_weights(self.seed, k + 1, &task_name);
-        files::create_dir_all(&weights_dir)?;
+        rundir::create_dir_all(&weights_dir)?;
         self.agent.save_weights(&weights_dir).map_err(|e| {
             RunError::Agent(format!(
                 "saving the stage weights to {}: {e}",
@@ -1196,7 +1194,7 @@ impl<'a> Worker<'a> {
         let cps = self.ctx.dir.checkpoints(self.seed);
         self.emit(Event::Checkpoint {
             kind,
-            path: self.ctx.dir.relative(&layout::latest_dir(&cps)),
+            path: self.ctx.dir.relative(&rundir::latest_dir(&cps)),
             stage: self.state.stage + 1,
             episode: self.state.episodes,
             env_steps: self.state.env_steps,

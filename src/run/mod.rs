@@ -7,30 +7,14 @@
 //! through [`TrainingEnv`], so it is tested with small fakes; `backends` adapts the real
 //! SAC learner and the TriFinger task environment to those traits.
 //!
-//! Layout of a run directory (see `docs/running.md`):
-//!
-//! ```text
-//! RUN_DIR/plan.json                     the exact plan run (seeds included)
-//! RUN_DIR/seed_<s>/episodes.csv         one row per training episode
-//! RUN_DIR/seed_<s>/evals.csv            one row per deterministic evaluation episode
-//! RUN_DIR/seed_<s>/events.jsonl         stage starts, transitions, checkpoints, errors
-//! RUN_DIR/seed_<s>/checkpoints/latest/  everything needed to resume
-//! RUN_DIR/seed_<s>/checkpoints/stage_<k>_<task>/weights.safetensors  weights at stage end
-//! ```
-//!
-//! The typed contracts of that directory, shared with `report` and `sweep`: [`RunDir`] (every
-//! file name and path), [`EpisodeRow`] / [`EvalRow`] (the CSV rows, by header name) and
-//! [`Event`] / [`Record`] (the lines of `events.jsonl`).
+//! The run directory it writes, and every reader reads, is [`crate::rundir`]'s contract;
+//! its types are re-exported here (`run::RunDir`, `run::EpisodeRow`, `run::Event`, ...).
 
 mod agent;
 pub mod backends;
 mod checkpoint;
 mod error;
-mod events;
 pub mod executor;
-mod files;
-mod layout;
-mod logs;
 mod outcome;
 mod params;
 mod progress;
@@ -42,25 +26,21 @@ pub mod task_env;
 pub mod trace;
 mod transition;
 
-pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};
-pub use error::RunError;
-pub use events::{
-    complete_text, finished, parse_events, CheckpointKind, EntCoefLog, EnvErrorAt, Event,
-    InterruptedAt, LearnerConfig, LogError, Phase, Record, FINISHED_KIND,
-};
-pub use executor::{run, CheckpointEvery, RunOptions, RunSummary, SeedOutcome, StopAt};
-pub use layout::{
-    latest_dir, previous_dir, RunDir, AGENT_DIR, CHECKPOINTS_DIR, EPISODES_CSV, EVALS_CSV,
-    EVENTS_JSONL, LATEST_CHECKPOINT, PARTIAL_ACTIONS, PLAN_JSON, PREVIOUS_CHECKPOINT, REPORT_DIR,
+pub use crate::rundir::{
+    complete_text, component_column, episode_columns, episodes_header, eval_columns, evals_header,
+    finished, latest_dir, parse_events, previous_dir, read_episodes, read_evals, CheckpointKind,
+    Ended, EntCoefLog, EnvErrorAt, EpisodeLog, EpisodeRow, EvalRow, Event, Fired, InterruptedAt,
+    LearnerConfig, LogError, LogReadError, Phase, Record, RunDir, AGENT_DIR, CHECKPOINTS_DIR,
+    EPISODES_CSV, EPISODE_TIMING_COLUMNS, EVALS_CSV, EVENTS_JSONL, FINISHED_KIND,
+    LATEST_CHECKPOINT, PARTIAL_ACTIONS, PLAN_JSON, PREVIOUS_CHECKPOINT, REPORT_DIR,
     SEED_DIR_PREFIX, STAGE_WEIGHTS, STATE_JSON,
 };
-pub use logs::{
-    component_column, episode_columns, episodes_header, eval_columns, evals_header, read_episodes,
-    read_evals, Ended, EpisodeLog, EpisodeRow, EvalRow, LogReadError, EPISODE_TIMING_COLUMNS,
-};
+pub use agent::{ActMode, Agent, AgentError, AgentFactory, EnvFactory, TrainingEnv, TrainingStats};
+pub use error::RunError;
+pub use executor::{run, CheckpointEvery, RunOptions, RunSummary, SeedOutcome, StopAt};
 pub use outcome::Ending;
 pub use params::sac_config;
 pub use progress::Progress;
 pub use seeds::{episode_seed, eval_seed};
 pub use signal::StopFlag;
-pub use transition::{EpisodeTally, Fired, TransitionTracker};
+pub use transition::{EpisodeTally, TransitionTracker};

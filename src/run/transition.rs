@@ -3,49 +3,8 @@
 //! `at_most` caps the stage.
 
 use crate::plan::{Cmp, Metric, Reduce, Transition};
-use serde::{Deserialize, Serialize};
+use crate::rundir::Fired;
 use std::collections::VecDeque;
-
-/// The condition that ended a stage, as logged in `events.jsonl`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Fired {
-    /// A fixed-length stage reached its episode count.
-    Episodes { episodes: u32 },
-    /// The moving mean of `metric` satisfied the comparison.
-    Metric {
-        metric: Metric,
-        cmp: Cmp,
-        threshold: f64,
-        window: u32,
-        mean: f64,
-    },
-    /// A metric stage reached its cap without the condition holding.
-    AtMost { at_most: u32, mean: Option<f64> },
-}
-
-impl Fired {
-    /// For people: `success mean over 50 episodes 0.934 >= 0.9`.
-    pub fn describe(&self) -> String {
-        match self {
-            Fired::Episodes { episodes } => format!("after {episodes} episodes"),
-            Fired::Metric {
-                metric,
-                cmp,
-                threshold,
-                window,
-                mean,
-            } => format!(
-                "{} mean over the last {window} episodes {mean:.4} {} {threshold}",
-                Metric::as_str(*metric),
-                Cmp::symbol(*cmp)
-            ),
-            Fired::AtMost { at_most, .. } => {
-                format!("at most {at_most} episodes (condition not met)")
-            }
-        }
-    }
-}
 
 fn holds(cmp: Cmp, value: f64, threshold: f64) -> bool {
     match cmp {

@@ -20,7 +20,7 @@ use super::expand::{AxisSummary, Expansion, Job};
 use super::id::JobId;
 use super::spec::Setting;
 use crate::plan::{Plan, Source};
-use crate::run::RunDir;
+use crate::rundir::RunDir;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::fs;

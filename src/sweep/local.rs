@@ -103,7 +103,7 @@ pub fn run_local(
                 } else {
                     on_event(Event::Started {
                         job,
-                        resuming: crate::run::RunDir::new(&job.dir).plan_path().exists(),
+                        resuming: crate::rundir::RunDir::new(&job.dir).plan_path().exists(),
                     });
                     match runner.run(job) {
                         Ok(()) if runner.is_complete(job) => JobOutcome::Completed,

@@ -109,7 +109,7 @@ impl JobRunner for ProcessRunner {
 
 /// Whether a run directory holds a finished run of `seed`: its `plan.json` is there and the
 /// seed's `events.jsonl` records `finished` (the run's last event, written once every stage
-/// has run); see [`crate::run::RunDir::seed_finished`].
+/// has run); see [`crate::rundir::RunDir::seed_finished`].
 pub fn run_finished(dir: &Path, seed: u64) -> bool {
-    crate::run::RunDir::new(dir).seed_finished(seed)
+    crate::rundir::RunDir::new(dir).seed_finished(seed)
 }

@@ -9,7 +9,7 @@
 use super::layout::{
     write_if_changed, LayoutError, Manifest, SweepDir, JOBS_TSV, LOGS_DIR, POINTS_TSV, REPORT_DIR,
 };
-use crate::run::{EPISODES_CSV, EVENTS_JSONL, FINISHED_KIND, SEED_DIR_PREFIX};
+use crate::rundir::{EPISODES_CSV, EVENTS_JSONL, FINISHED_KIND, SEED_DIR_PREFIX};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -302,7 +302,7 @@ pub fn collect_script(cx: &ScriptContext<'_>) -> String {
     s.push_str("unfinished=()\n");
     s.push_str("while IFS=$'\\t' read -r index id seed plan dir; do\n");
     s.push_str("    [ \"$index\" = index ] && continue\n");
-    // A finished seed's events.jsonl has this line (`run::FINISHED_KIND`, written compactly).
+    // A finished seed's events.jsonl has this line (`rundir::FINISHED_KIND`, written compactly).
     s.push_str(&format!(
         "    grep -q '\"event\":\"{FINISHED_KIND}\"' \"$dir/{SEED_DIR_PREFIX}$seed/{EVENTS_JSONL}\" 2>/dev/null || unfinished+=(\"#$index($id)\")\n"
     ));

@@ -5,12 +5,10 @@
 //! the kind first, then the three fields every event has, then the kind's own (see
 //! `docs/running.md`). [`Record`] writes exactly that layout and reads it back.
 
-use super::error::RunError;
+use super::error::DirError;
 use super::files::AppendLog;
-use super::transition::Fired;
 use crate::num::Num;
-use crate::plan::{Cmp, Metric, Script, Transfer, Transition};
-use crate::rl::{EntCoefConfig, SacConfig};
+use crate::vocab::{Cmp, Metric, Script, Transfer, Transition};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
@@ -214,7 +212,50 @@ pub enum Phase {
     Evaluation,
 }
 
-/// The learner's configuration as a stage start logs it.
+/// The condition that ended a stage, as logged in `events.jsonl` (the executor's
+/// transition tracker says which fired).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Fired {
+    /// A fixed-length stage reached its episode count.
+    Episodes { episodes: u32 },
+    /// The moving mean of `metric` satisfied the comparison.
+    Metric {
+        metric: Metric,
+        cmp: Cmp,
+        threshold: f64,
+        window: u32,
+        mean: f64,
+    },
+    /// A metric stage reached its cap without the condition holding.
+    AtMost { at_most: u32, mean: Option<f64> },
+}
+
+impl Fired {
+    /// For people: `success mean over 50 episodes 0.934 >= 0.9`.
+    pub fn describe(&self) -> String {
+        match self {
+            Fired::Episodes { episodes } => format!("after {episodes} episodes"),
+            Fired::Metric {
+                metric,
+                cmp,
+                threshold,
+                window,
+                mean,
+            } => format!(
+                "{} mean over the last {window} episodes {mean:.4} {} {threshold}",
+                Metric::as_str(*metric),
+                Cmp::symbol(*cmp)
+            ),
+            Fired::AtMost { at_most, .. } => {
+                format!("at most {at_most} episodes (condition not met)")
+            }
+        }
+    }
+}
+
+/// The learner's configuration as a stage start logs it (`run` makes it from the learner's
+/// configuration for the stage).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnerConfig {
     pub learning_rate: f64,
@@ -251,31 +292,6 @@ fn is_zero(x: &f64) -> bool {
 pub enum EntCoefLog {
     Fixed { value: f64 },
     Auto { init: f64 },
-}
-
-impl From<&SacConfig> for LearnerConfig {
-    fn from(c: &SacConfig) -> LearnerConfig {
-        LearnerConfig {
-            learning_rate: c.learning_rate,
-            tau: c.tau,
-            gamma: c.gamma,
-            ent_coef: match c.ent_coef {
-                EntCoefConfig::Fixed(value) => EntCoefLog::Fixed { value },
-                EntCoefConfig::Auto { init } => EntCoefLog::Auto { init },
-            },
-            target_entropy: c.target_entropy,
-            batch_size: c.batch_size,
-            buffer_size: c.buffer_size,
-            learning_starts: c.learning_starts,
-            train_freq: c.train_freq,
-            gradient_steps: c.gradient_steps,
-            hidden: c.hidden.clone(),
-            n_step: c.n_step,
-            critic_layer_norm: c.critic_layer_norm,
-            demo_ratio: c.demo_ratio,
-            demo_bc: c.demo_bc,
-        }
-    }
 }
 
 /// One line of `events.jsonl`: the fields every event has, and the event.
@@ -337,7 +353,7 @@ impl Events {
     }
 
     /// Append one event, stamped with the seed, the time now and `elapsed_s`.
-    pub fn emit(&mut self, event: Event, elapsed_s: f64) -> Result<(), RunError> {
+    pub fn emit(&mut self, event: Event, elapsed_s: f64) -> Result<(), DirError> {
         let time = SystemTime::now()
             .duration_since(UNIX_EPOCH)
             .map(|d| d.as_secs_f64())
@@ -350,7 +366,7 @@ impl Events {
         };
         let line = record
             .to_line()
-            .map_err(|e| RunError::Plan(format!("an event cannot be written: {e}")))?;
+            .map_err(|e| DirError::Format(format!("an event cannot be written: {e}")))?;
         self.log.append(&line)
     }
 }

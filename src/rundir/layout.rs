@@ -2,7 +2,7 @@
 //! from them, and whether an output directory may take this run. `run` writes through
 //! [`RunDir`]; `report`, `sweep` and the CLI read through it.
 
-use super::error::RunError;
+use super::error::DirError;
 use super::events;
 use super::files;
 use crate::plan::Plan;
@@ -159,10 +159,10 @@ impl RunDir {
     ///   (unless `force`);
     /// - holds a different plan, or unrelated files: refused unless `force`, which removes
     ///   the previous run's files (`plan.json`, `seed_*/`, `report/`) and nothing else.
-    pub fn prepare(&self, plan: &Plan, resume: bool, force: bool) -> Result<Prepared, RunError> {
+    pub fn prepare(&self, plan: &Plan, resume: bool, force: bool) -> Result<Prepared, DirError> {
         let root = &self.root;
         if root.exists() && !root.is_dir() {
-            return Err(RunError::io(
+            return Err(DirError::io(
                 "use as the output directory",
                 root,
                 std::io::Error::other("it is not a directory"),
@@ -174,26 +174,26 @@ impl RunDir {
         };
         if !entries.is_empty() {
             let existing = self.plan_path();
-            let verdict: Result<(), RunError> = if existing.exists() {
+            let verdict: Result<(), DirError> = if existing.exists() {
                 match fs::read(&existing)
                     .map_err(|e| e.to_string())
                     .and_then(|b| serde_json::from_slice::<Value>(&b).map_err(|e| e.to_string()))
                 {
                     Ok(old) => match plan_difference(&old, plan) {
                         None if resume && !force => return Ok(Prepared::Resume),
-                        None => Err(RunError::AlreadyStarted { dir: root.clone() }),
-                        Some(differs) => Err(RunError::DifferentRun {
+                        None => Err(DirError::AlreadyStarted { dir: root.clone() }),
+                        Some(differs) => Err(DirError::DifferentRun {
                             dir: root.clone(),
                             differs,
                         }),
                     },
-                    Err(e) => Err(RunError::DifferentRun {
+                    Err(e) => Err(DirError::DifferentRun {
                         dir: root.clone(),
                         differs: format!("its plan.json cannot be read: {e}"),
                     }),
                 }
             } else {
-                Err(RunError::NotARunDir { dir: root.clone() })
+                Err(DirError::NotARunDir { dir: root.clone() })
             };
             match verdict {
                 Err(e) if !force => return Err(e),
@@ -206,7 +206,7 @@ impl RunDir {
         Ok(Prepared::Fresh)
     }
 
-    fn clear(&self, entries: &[PathBuf]) -> Result<(), RunError> {
+    fn clear(&self, entries: &[PathBuf]) -> Result<(), DirError> {
         for p in entries {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
             let ours = name == PLAN_JSON || name == REPORT_DIR || name.starts_with(SEED_DIR_PREFIX);
@@ -218,7 +218,7 @@ impl RunDir {
             } else {
                 fs::remove_file(p)
             };
-            r.map_err(|e| RunError::io("remove", p, e))?;
+            r.map_err(|e| DirError::io("remove", p, e))?;
         }
         Ok(())
     }

@@ -8,7 +8,7 @@
 //!
 //! [`AppendLog`]: super::files::AppendLog
 
-use super::error::RunError;
+use super::error::DirError;
 use super::events::{complete_text, LogError};
 use serde::de::{self, DeserializeOwned, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -219,7 +219,7 @@ fn field_names<T: DeserializeOwned>() -> &'static [&'static str] {
     names.0
 }
 
-fn csv_line<I, F>(fields: I) -> Result<Vec<u8>, RunError>
+fn csv_line<I, F>(fields: I) -> Result<Vec<u8>, DirError>
 where
     I: IntoIterator<Item = F>,
     F: AsRef<[u8]>,
@@ -228,19 +228,19 @@ where
         .has_headers(false)
         .from_writer(Vec::new());
     w.write_record(fields)
-        .map_err(|e| RunError::Plan(format!("csv: {e}")))?;
+        .map_err(|e| DirError::Format(format!("csv: {e}")))?;
     w.into_inner()
-        .map_err(|e| RunError::Plan(format!("csv: {}", e.error())))
+        .map_err(|e| DirError::Format(format!("csv: {}", e.error())))
 }
 
-fn serialize_line<T: Serialize>(row: &T) -> Result<Vec<u8>, RunError> {
+fn serialize_line<T: Serialize>(row: &T) -> Result<Vec<u8>, DirError> {
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)
         .from_writer(Vec::new());
     w.serialize(row)
-        .map_err(|e| RunError::Plan(format!("csv: {e}")))?;
+        .map_err(|e| DirError::Format(format!("csv: {e}")))?;
     w.into_inner()
-        .map_err(|e| RunError::Plan(format!("csv: {}", e.error())))
+        .map_err(|e| DirError::Format(format!("csv: {}", e.error())))
 }
 
 /// The column of the learner's first step in runs with scripted starts.
@@ -276,12 +276,12 @@ pub fn eval_columns() -> Vec<String> {
         .collect()
 }
 
-pub fn episodes_header(basis: &[String]) -> Result<Vec<u8>, RunError> {
+pub fn episodes_header(basis: &[String]) -> Result<Vec<u8>, DirError> {
     csv_line(episode_columns(basis))
 }
 
 /// The header of `episodes.csv` for `plan`.
-pub fn plan_episodes_header(plan: &crate::plan::Plan) -> Result<Vec<u8>, RunError> {
+pub fn plan_episodes_header(plan: &crate::plan::Plan) -> Result<Vec<u8>, DirError> {
     csv_line(episode_columns_for(&plan.basis, has_scripted_starts(plan)))
 }
 
@@ -295,20 +295,20 @@ pub fn has_scripted_starts(plan: &crate::plan::Plan) -> bool {
     })
 }
 
-pub fn evals_header() -> Result<Vec<u8>, RunError> {
+pub fn evals_header() -> Result<Vec<u8>, DirError> {
     csv_line(eval_columns())
 }
 
 impl EpisodeRow {
     /// The row as one CSV line.
-    pub fn record(&self) -> Result<Vec<u8>, RunError> {
+    pub fn record(&self) -> Result<Vec<u8>, DirError> {
         serialize_line(self)
     }
 }
 
 impl EvalRow {
     /// The row as one CSV line.
-    pub fn record(&self) -> Result<Vec<u8>, RunError> {
+    pub fn record(&self) -> Result<Vec<u8>, DirError> {
         serialize_line(self)
     }
 }

@@ -1,19 +1,19 @@
 //! Crash-safe file writing: whole files go through [`crate::atomic`]; logs are appended one complete record per write and can be cut back to a known
 //! length when a run resumes.
 
-use super::error::RunError;
+use super::error::DirError;
 use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Write `bytes` to `path` atomically ([`crate::atomic::write`]): readers see the old file
 /// or the new one, never a mix.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
-    crate::atomic::write(path, bytes).map_err(|e| RunError::io("write", path, e))
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DirError> {
+    crate::atomic::write(path, bytes).map_err(|e| DirError::io("write", path, e))
 }
 
-pub fn create_dir_all(path: &Path) -> Result<(), RunError> {
-    fs::create_dir_all(path).map_err(|e| RunError::io("create directory", path, e))
+pub fn create_dir_all(path: &Path) -> Result<(), DirError> {
+    fs::create_dir_all(path).map_err(|e| DirError::io("create directory", path, e))
 }
 
 /// An append-only log file. Every `append` is one complete record (a CSV row, a JSON line)
@@ -27,12 +27,12 @@ pub struct AppendLog {
 
 impl AppendLog {
     /// Create a new log holding `header` (may be empty). Fails if the file exists.
-    pub fn create(path: &Path, header: &[u8]) -> Result<AppendLog, RunError> {
+    pub fn create(path: &Path, header: &[u8]) -> Result<AppendLog, DirError> {
         let file = OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(path)
-            .map_err(|e| RunError::io("create", path, e))?;
+            .map_err(|e| DirError::io("create", path, e))?;
         let mut log = AppendLog {
             file,
             path: path.to_path_buf(),
@@ -46,29 +46,29 @@ impl AppendLog {
 
     /// Check, without changing anything, that `path` can be resumed at `len` bytes: it
     /// exists, is at least that long and starts with `header`.
-    pub fn check_at(path: &Path, header: &[u8], len: u64) -> Result<(), RunError> {
+    pub fn check_at(path: &Path, header: &[u8], len: u64) -> Result<(), DirError> {
         Self::open_checked(path, header, len).map(|_| ())
     }
 
     /// Open an existing log for appending after cutting it back to `len` bytes (the length
     /// recorded by the checkpoint being resumed). Fails if the file is shorter than that, or
     /// if it does not start with `header`.
-    pub fn open_at(path: &Path, header: &[u8], len: u64) -> Result<AppendLog, RunError> {
+    pub fn open_at(path: &Path, header: &[u8], len: u64) -> Result<AppendLog, DirError> {
         Self::open_checked(path, header, len)?.cut_to(len)
     }
 
-    fn open_checked(path: &Path, header: &[u8], len: u64) -> Result<AppendLog, RunError> {
+    fn open_checked(path: &Path, header: &[u8], len: u64) -> Result<AppendLog, DirError> {
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)
             .open(path)
-            .map_err(|e| RunError::io("open", path, e))?;
+            .map_err(|e| DirError::io("open", path, e))?;
         let actual = file
             .metadata()
-            .map_err(|e| RunError::io("read", path, e))?
+            .map_err(|e| DirError::io("read", path, e))?
             .len();
         if actual < len {
-            return Err(RunError::Resume {
+            return Err(DirError::Resume {
                 dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
                 what: format!(
                     "{} holds {actual} bytes but the checkpoint expects at least {len}; \
@@ -79,9 +79,9 @@ impl AppendLog {
         }
         let mut start = vec![0u8; header.len()];
         file.read_exact(&mut start)
-            .map_err(|e| RunError::io("read", path, e))?;
+            .map_err(|e| DirError::io("read", path, e))?;
         if start != header {
-            return Err(RunError::Resume {
+            return Err(DirError::Resume {
                 dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
                 what: format!("{} does not start with the expected header", path.display()),
             });
@@ -93,26 +93,26 @@ impl AppendLog {
         })
     }
 
-    fn cut_to(mut self, len: u64) -> Result<AppendLog, RunError> {
+    fn cut_to(mut self, len: u64) -> Result<AppendLog, DirError> {
         if self.len != len {
             self.file
                 .set_len(len)
-                .map_err(|e| RunError::io("truncate", &self.path, e))?;
+                .map_err(|e| DirError::io("truncate", &self.path, e))?;
             self.len = len;
         }
         self.file
             .seek(SeekFrom::Start(len))
-            .map_err(|e| RunError::io("seek", &self.path, e))?;
+            .map_err(|e| DirError::io("seek", &self.path, e))?;
         Ok(self)
     }
 
     /// Append one complete record.
-    pub fn append(&mut self, record: &[u8]) -> Result<(), RunError> {
+    pub fn append(&mut self, record: &[u8]) -> Result<(), DirError> {
         if let Err(e) = self.file.write_all(record).and_then(|_| self.file.flush()) {
             // Put the file back to its last complete record so that it stays parseable.
             let _ = self.file.set_len(self.len);
             let _ = self.file.seek(SeekFrom::Start(self.len));
-            return Err(RunError::io("append to", &self.path, e));
+            return Err(DirError::io("append to", &self.path, e));
         }
         self.len += record.len() as u64;
         Ok(())
@@ -124,10 +124,10 @@ impl AppendLog {
     }
 
     /// Make the records durable (called before a checkpoint records `len`).
-    pub fn sync(&self) -> Result<(), RunError> {
+    pub fn sync(&self) -> Result<(), DirError> {
         self.file
             .sync_data()
-            .map_err(|e| RunError::io("sync", &self.path, e))
+            .map_err(|e| DirError::io("sync", &self.path, e))
     }
 }
 
@@ -164,11 +164,11 @@ mod tests {
         fs::write(&p, "a,b\n").unwrap();
         assert!(matches!(
             AppendLog::open_at(&p, b"a,b\n", 10),
-            Err(RunError::Resume { .. })
+            Err(DirError::Resume { .. })
         ));
         assert!(matches!(
             AppendLog::open_at(&p, b"x,y\n", 4),
-            Err(RunError::Resume { .. })
+            Err(DirError::Resume { .. })
         ));
         assert!(fs::read_to_string(&p).unwrap() == "a,b\n", "nothing lost");
     }
