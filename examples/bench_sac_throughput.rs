@@ -96,7 +96,8 @@ fn learner(obs: usize, batch: usize, kernels: Kernels, layer_norm: bool) -> Sac 
     let cfg = SacConfig {
         batch_size: batch,
         buffer_size: 100_000,
-        learning_starts: usize::MAX,
+        // Never update on its own; the largest count the params table takes exactly as f64.
+        learning_starts: u32::MAX as usize,
         hidden: HIDDEN.to_vec(),
         critic_layer_norm: layer_norm,
         ..SacConfig::sb3()
