@@ -125,6 +125,7 @@ fn yaw_is_a_turn_in_degrees_from_0_to_180() {
         (b.jitter.as_ref(), b.yaw.as_ref().map(|y| y.value)),
         (None, Some(180.0))
     );
+    // A minus sign parses, so a negative turn is a range error, not a syntax one.
     for bad in ["-5", "181"] {
         let found = codes(&format!(
             "{LIB}task a {{ block_2 = init(block_2) yaw {bad}  reward = 1 goal2  success = goal2 }}"
@@ -136,6 +137,15 @@ fn yaw_is_a_turn_in_degrees_from_0_to_180() {
             "{bad}: {found:?}"
         );
     }
+    let found = codes(&format!(
+        "{LIB}task a {{ block_2 = init(block_2) jitter -0.01  reward = 1 goal2  success = goal2 }}"
+    ));
+    assert!(
+        found
+            .iter()
+            .any(|(code, m)| *code == "kcac::value::range" && m.contains("`jitter`")),
+        "{found:?}"
+    );
     // `yaw` comes after `jitter`, as the grammar writes it.
     let found = codes(&format!(
         "{LIB}task a {{ block_2 = init(block_2) yaw 5 jitter 0.02  reward = 1 goal2  success = goal2 }}"
