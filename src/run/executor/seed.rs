@@ -69,14 +69,23 @@ impl<'a> Worker<'a> {
         }
         while !self.state.finished {
             if self.ctx.opts.stop.is_requested() {
+                // Stopped after a resume but before replaying the episode the checkpoint had
+                // interrupted: that episode goes back into the checkpoint, or the next resume
+                // would start it over with its steps already counted.
+                let partial_steps = self.replay.take().map(|(partial, actions)| {
+                    let steps = partial.steps;
+                    self.state.partial = Some(partial);
+                    self.actions = actions;
+                    steps
+                });
                 self.emit(Event::Interrupted {
                     episode: self.state.episodes,
                     during: InterruptedAt::Training {
                         env_steps: self.state.env_steps,
-                        partial_steps: None,
+                        partial_steps,
                     },
                 })?;
-                self.checkpoint(CheckpointKind::Interrupt, false)?;
+                self.checkpoint(CheckpointKind::Interrupt, partial_steps.is_some())?;
                 return Ok(self.interrupted());
             }
             match self.train_episode()? {
