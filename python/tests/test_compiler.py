@@ -50,9 +50,9 @@ def test_plan_json_and_explain_are_the_clis(kcacc):
     assert plan.json == kcacc("plan", "curricula/quickstart.kcac").stdout
     assert plan.explain() == kcacc("explain", "curricula/quickstart.kcac").stdout
     assert plan.curriculum == "quickstart"
-    assert [s["task"] for s in plan.stages] == ["reach_r"]
-    assert "reach_r" in plan.tasks and "stack_r" in plan.tasks
-    assert plan.task("reach_r")["name"] == "reach_r"
+    assert [s["task"] for s in plan.stages] == ["reach_still_r"]
+    assert "reach_still_r" in plan.tasks and "stack_r" in plan.tasks
+    assert plan.task("reach_still_r")["name"] == "reach_still_r"
 
 
 def test_plan_from_json_round_trips_and_bad_json_raises(tmp_path, kcacc):
