@@ -264,7 +264,7 @@ impl Checker<'_> {
                         }
                     }
                     if let Some(y) = &p.yaw {
-                        if !(0.0..=180.0).contains(&y.num.value) {
+                        if !(0.0..=crate::vocab::MAX_YAW_DEG).contains(&y.num.value) {
                             self.range(
                                 file,
                                 y.span,

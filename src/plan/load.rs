@@ -510,7 +510,7 @@ impl Validator {
                     }
                 }
                 if let Some(y) = &pl.yaw_deg {
-                    if !(0.0..=180.0).contains(&y.value) {
+                    if !(0.0..=crate::vocab::MAX_YAW_DEG).contains(&y.value) {
                         self.bad(pp.key("yaw_deg"), "yaw_deg must be from 0 to 180 degrees");
                     }
                 }

@@ -113,7 +113,7 @@ impl TaskEnv {
                 }
             }
             if let Some(y) = &p.yaw_deg {
-                if !(0.0..=180.0).contains(&y.value) {
+                if !(0.0..=crate::vocab::MAX_YAW_DEG).contains(&y.value) {
                     return Err(setup(format!(
                         "task `{task}`: the yaw of `{}` is not from 0 to 180 degrees",
                         p.entity.name()

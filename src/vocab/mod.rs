@@ -16,6 +16,11 @@ pub mod keys;
 
 pub use action::{ActionMode, JOINT_DELTA_RATE, TIP_SPEED};
 
+/// A placement's `yaw` is a turn about z of at most this many degrees (a cube repeats every
+/// 90°, so 45 already gives every orientation); the checker, plan loading and the task
+/// environment all hold to `0..=MAX_YAW_DEG`.
+pub const MAX_YAW_DEG: f64 = 180.0;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Reduce {
