@@ -30,8 +30,8 @@ pub use crate::rundir::{
     complete_text, component_column, episode_columns, episodes_header, eval_columns, evals_header,
     finished, latest_dir, parse_events, previous_dir, read_episodes, read_evals, CheckpointKind,
     Ended, EntCoefLog, EnvErrorAt, EpisodeLog, EpisodeRow, EvalRow, Event, Fired, InterruptedAt,
-    LearnerConfig, LogError, LogReadError, Phase, Record, RunDir, AGENT_DIR, CHECKPOINTS_DIR,
-    EPISODES_CSV, EPISODE_TIMING_COLUMNS, EVALS_CSV, EVENTS_JSONL, FINISHED_KIND,
+    LearnerConfig, LogError, LogReadError, LoggedParams, Phase, Record, RunDir, AGENT_DIR,
+    CHECKPOINTS_DIR, EPISODES_CSV, EPISODE_TIMING_COLUMNS, EVALS_CSV, EVENTS_JSONL, FINISHED_KIND,
     LATEST_CHECKPOINT, PARTIAL_ACTIONS, PLAN_JSON, PREVIOUS_CHECKPOINT, REPORT_DIR,
     SEED_DIR_PREFIX, STAGE_WEIGHTS, STATE_JSON,
 };

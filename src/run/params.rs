@@ -1,9 +1,8 @@
-//! A stage's resolved plan parameters as the learner's configuration, and that
-//! configuration as a stage start logs it.
+//! A stage's resolved plan parameters as the learner's configuration (a stage start logs
+//! the plan's parameters themselves, `rundir::LoggedParams`).
 
 use crate::plan::{EntCoef, Params, TargetEntropy};
 use crate::rl::{EntCoefConfig, SacConfig};
-use crate::rundir::{EntCoefLog, LearnerConfig};
 
 /// Convert a stage's [`Params`] into a [`SacConfig`]. Every field of the plan maps to one
 /// field of the learner; learner fields the plan does not set keep their defaults.
@@ -37,31 +36,6 @@ pub fn sac_config(params: &Params) -> SacConfig {
             (Some(b), n) if n > 0 => b.value,
             _ => 0.0,
         },
-    }
-}
-
-impl From<&SacConfig> for LearnerConfig {
-    fn from(c: &SacConfig) -> LearnerConfig {
-        LearnerConfig {
-            learning_rate: c.learning_rate,
-            tau: c.tau,
-            gamma: c.gamma,
-            ent_coef: match c.ent_coef {
-                EntCoefConfig::Fixed(value) => EntCoefLog::Fixed { value },
-                EntCoefConfig::Auto { init } => EntCoefLog::Auto { init },
-            },
-            target_entropy: c.target_entropy,
-            batch_size: c.batch_size,
-            buffer_size: c.buffer_size,
-            learning_starts: c.learning_starts,
-            train_freq: c.train_freq,
-            gradient_steps: c.gradient_steps,
-            hidden: c.hidden.clone(),
-            n_step: c.n_step,
-            critic_layer_norm: c.critic_layer_norm,
-            demo_ratio: c.demo_ratio,
-            demo_bc: c.demo_bc,
-        }
     }
 }
 

@@ -8,9 +8,10 @@
 use super::error::DirError;
 use super::files::AppendLog;
 use crate::num::Num;
-use crate::vocab::{Cmp, Metric, Script, Transfer, Transition};
+use crate::vocab::{Cmp, Metric, Params, Script, Transfer, Transition};
 use serde::{Deserialize, Serialize};
-use serde_json::{Map, Value};
+use serde_json::value::RawValue;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -45,8 +46,8 @@ pub enum Event {
         max_episodes: u32,
         /// The parameter set's name.
         params: String,
-        /// The learner's configuration as it got it.
-        config: LearnerConfig,
+        /// The stage's parameters as the plan holds them (numbers as written).
+        config: LoggedParams,
         /// What carried over from the previous stage; `null` for the first stage.
         transfer: Option<Transfer>,
         weights_digest: String,
@@ -254,8 +255,35 @@ impl Fired {
     }
 }
 
-/// The learner's configuration as a stage start logs it (`run` makes it from the learner's
-/// configuration for the stage).
+/// A stage's parameters as its `stage_start` event logs them: the plan's own `params` entry,
+/// so the log says what the plan said. Logs written before that held the learner's
+/// configuration instead ([`LearnerConfig`]); they still read.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum LoggedParams {
+    Plan(Params),
+    Learner(LearnerConfig),
+}
+
+impl<'de> Deserialize<'de> for LoggedParams {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        // Inside the tagged `Event` serde has buffered the line, and the plan's readers of
+        // tagged values want raw JSON text: read it as a value, then as text again (the
+        // numbers keep their values, not their spelling). Only the plan's entry has a name.
+        let value = Value::deserialize(d)?;
+        let text = value.to_string();
+        if value.get("name").is_some() {
+            serde_json::from_str(&text).map(LoggedParams::Plan)
+        } else {
+            serde_json::from_str(&text).map(LoggedParams::Learner)
+        }
+        .map_err(D::Error::custom)
+    }
+}
+
+/// The learner's configuration, as `stage_start` events logged it before they logged the
+/// plan's parameters ([`LoggedParams`]); read, never written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnerConfig {
     pub learning_rate: f64,
@@ -310,20 +338,41 @@ impl Serialize for Record {
     /// `event` first, then `seed`, `time`, `elapsed_s`, then the kind's fields in order.
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::Error;
-        let Value::Object(fields) = serde_json::to_value(&self.event).map_err(S::Error::custom)?
-        else {
-            return Err(S::Error::custom("an event is a JSON object"));
-        };
-        let mut obj = Map::new();
-        let mut fields = fields.into_iter();
-        if let Some((k, v)) = fields.next() {
-            obj.insert(k, v); // the tag, which serde writes first
+        let text = |x: &dyn erased::Json| x.json().map_err(S::Error::custom);
+        // Spliced as text rather than rebuilt through `Value`, which would re-spell the
+        // numbers a plan's parameters keep as written (`1e-3`).
+        let event = text(&self.event)?;
+        // serde writes the tag first, `{"event":"kind"`, then `,` or `}` (kinds are
+        // snake_case words, with neither in them).
+        let tag_end = event
+            .get(1..)
+            .and_then(|rest| rest.find([',', '}']))
+            .map(|i| i + 1)
+            .ok_or_else(|| S::Error::custom("an event is a JSON object"))?;
+        let line = format!(
+            "{},\"seed\":{},\"time\":{},\"elapsed_s\":{}{}",
+            &event[..tag_end],
+            text(&self.seed)?,
+            text(&self.time)?,
+            text(&self.elapsed_s)?,
+            &event[tag_end..]
+        );
+        RawValue::from_string(line)
+            .map_err(S::Error::custom)?
+            .serialize(s)
+    }
+}
+
+/// One JSON text for values of several types behind one closure.
+mod erased {
+    pub trait Json {
+        fn json(&self) -> Result<String, serde_json::Error>;
+    }
+
+    impl<T: serde::Serialize> Json for T {
+        fn json(&self) -> Result<String, serde_json::Error> {
+            serde_json::to_string(self)
         }
-        obj.insert("seed".into(), self.seed.into());
-        obj.insert("time".into(), self.time.into());
-        obj.insert("elapsed_s".into(), self.elapsed_s.into());
-        obj.extend(fields);
-        obj.serialize(s)
     }
 }
 
@@ -499,6 +548,52 @@ mod tests {
         .to_line()
         .unwrap();
         round_trip(std::str::from_utf8(&line).unwrap().trim_end());
+    }
+
+    #[test]
+    fn a_stage_start_logs_the_plans_params_as_written() {
+        let params: Params = serde_json::from_str(
+            r#"{"name":"reduced_starts","learning_rate":1e-3,"tau":5e-3,"gamma":0.95,
+                "ent_coef":{"mode":"auto","init":1},"target_entropy":{"mode":"auto"},
+                "batch_size":128,"buffer_size":200000,"learning_starts":1000,"train_freq":1,
+                "gradient_steps":1,"hidden":[128,128],"n_step":3,"script":"stack",
+                "scripted_starts":0.5}"#,
+        )
+        .unwrap();
+        let line = record(Event::StageStart {
+            stage: 1,
+            stages: 1,
+            task: "stack_way_r".into(),
+            episode: 0,
+            env_steps: 0,
+            transition: Transition::Episodes { episodes: 3 },
+            max_episodes: 3,
+            params: params.name.clone(),
+            config: LoggedParams::Plan(params.clone()),
+            transfer: None,
+            weights_digest: "ab".into(),
+        })
+        .to_line()
+        .unwrap();
+        let line = String::from_utf8(line).unwrap();
+        assert!(
+            line.contains(r#""config":{"name":"reduced_starts","learning_rate":1e-3,"tau":5e-3,"#),
+            "{line}"
+        );
+        assert!(
+            line.contains(r#""script":"stack","scripted_starts":0.5}"#),
+            "{line}"
+        );
+        let read: Record = serde_json::from_str(&line).unwrap();
+        let Event::StageStart { config, .. } = read.event else {
+            panic!("{line}");
+        };
+        let LoggedParams::Plan(back) = config else {
+            panic!("read as the learner's configuration: {line}");
+        };
+        assert_eq!(back.learning_rate.value, 1e-3);
+        assert_eq!(back.scripted_starts.map(|n| n.value), Some(0.5));
+        assert_eq!(back.script, params.script);
     }
 
     #[test]

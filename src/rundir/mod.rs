@@ -16,7 +16,7 @@
 //! [`RunDir`] names every file and path (`layout.rs`); [`EpisodeRow`] / [`EvalRow`] are the
 //! CSV rows, by header name (`logs.rs`); [`Event`] / [`Record`] are the lines of
 //! `events.jsonl` (`events.rs`), with [`Fired`], the condition that ended a stage, and
-//! [`LearnerConfig`], the learner's configuration as a stage start logs it; `files.rs` is
+//! [`LoggedParams`], a stage's parameters as a stage start logs them; `files.rs` is
 //! the crash-safe writing the logs and checkpoints go through. `run` re-exports all of it
 //! (`kcac::run::RunDir` is this `RunDir`).
 
@@ -29,7 +29,7 @@ mod logs;
 pub use error::DirError;
 pub use events::{
     complete_text, finished, parse_events, CheckpointKind, EntCoefLog, EnvErrorAt, Event, Fired,
-    InterruptedAt, LearnerConfig, LogError, Phase, Record, FINISHED_KIND,
+    InterruptedAt, LearnerConfig, LogError, LoggedParams, Phase, Record, FINISHED_KIND,
 };
 pub use layout::{
     latest_dir, previous_dir, Prepared, RunDir, AGENT_DIR, CHECKPOINTS_DIR, EPISODES_CSV,

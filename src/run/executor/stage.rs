@@ -9,7 +9,7 @@ use crate::run::params::sac_config;
 use crate::run::scripted::ScriptDriver;
 use crate::run::seeds::demo_seed;
 use crate::run::transition::TransitionTracker;
-use crate::rundir::{self, CheckpointKind, Event, Fired, LearnerConfig};
+use crate::rundir::{self, CheckpointKind, Event, Fired, LoggedParams};
 
 impl Worker<'_> {
     /// The current stage's `stage_start` event (`transfer_applied`: `None` at the first
@@ -19,7 +19,6 @@ impl Worker<'_> {
         transfer_applied: Option<bool>,
     ) -> Result<(), RunError> {
         let stage = self.stage();
-        let config = sac_config(&stage.params);
         let digest = self
             .agent
             .weights_digest()
@@ -33,7 +32,7 @@ impl Worker<'_> {
             transition: stage.transition.clone(),
             max_episodes: stage.max_episodes,
             params: stage.params.name.clone(),
-            config: LearnerConfig::from(&config),
+            config: LoggedParams::Plan(stage.params.clone()),
             transfer: transfer_applied.map(|_| stage.transfer),
             weights_digest: digest,
         })?;
