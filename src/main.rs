@@ -57,6 +57,9 @@ fn main() -> ExitCode {
         }
     }
     let cli = Cli::parse();
+    if prints_a_finished_text(&cli.command) {
+        end_quietly_on_closed_stdout();
+    }
     let outcome = match cli.command {
         Command::Check(a) => cli::check::run(a),
         Command::Plan(a) => cli::plan::run_plan(a),
@@ -74,3 +77,28 @@ fn main() -> ExitCode {
     };
     cli::finish(outcome)
 }
+
+/// Commands whose output is a finished text: nothing is lost when its reader stops early.
+/// Training (`run`, `sweep`) and the language server keep Rust's disposition (SIGPIPE
+/// ignored, a closed pipe is an I/O error), so that a closed pipe cannot end a run before
+/// its checkpoint.
+fn prints_a_finished_text(command: &Command) -> bool {
+    !matches!(
+        command,
+        Command::Run(_) | Command::Sweep(_) | Command::Lsp(_)
+    )
+}
+
+/// `kcacc plan f.kcac | head` ends the way any Unix filter does when its reader goes away
+/// (SIGPIPE, silently), instead of a panic in `print!` on the broken pipe.
+#[cfg(unix)]
+fn end_quietly_on_closed_stdout() {
+    // SAFETY: sets the default disposition of one signal, before any thread is started
+    // (clap's parsing is single-threaded and no pool exists yet); no handler is installed.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn end_quietly_on_closed_stdout() {}

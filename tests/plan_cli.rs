@@ -315,3 +315,25 @@ fn generate_without_a_valid_chain_says_why() {
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains("--target TASK"), "{}", stderr(&o));
 }
+
+/// A reader that has gone away (`kcacc plan f.kcac | head -c 0`) ends `plan` as it ends any
+/// Unix filter, by SIGPIPE and without a word on stderr; before, `print!` panicked on the
+/// broken pipe. The pipe's read end is closed before kcacc starts, so its first write fails.
+#[cfg(unix)]
+#[test]
+fn plan_into_a_closed_pipe_ends_quietly_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::{Command, Stdio};
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_kcacc"))
+        .args(["plan", "curricula/stack_gate.kcac", "-c", "a_way"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NO_COLOR", "1")
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .output()
+        .expect("kcacc runs");
+    assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}: {}", o.status, stderr(&o));
+    assert_eq!(stderr(&o), "");
+}
