@@ -334,6 +334,12 @@ fn plan_into_a_closed_pipe_ends_quietly_without_a_panic() {
         .stderr(Stdio::piped())
         .output()
         .expect("kcacc runs");
-    assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}: {}", o.status, stderr(&o));
+    assert_eq!(
+        o.status.signal(),
+        Some(libc::SIGPIPE),
+        "{:?}: {}",
+        o.status,
+        stderr(&o)
+    );
     assert_eq!(stderr(&o), "");
 }
