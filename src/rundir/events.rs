@@ -338,10 +338,9 @@ impl Serialize for Record {
     /// `event` first, then `seed`, `time`, `elapsed_s`, then the kind's fields in order.
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::Error;
-        let text = |x: &dyn erased::Json| x.json().map_err(S::Error::custom);
         // Spliced as text rather than rebuilt through `Value`, which would re-spell the
         // numbers a plan's parameters keep as written (`1e-3`).
-        let event = text(&self.event)?;
+        let event = json_text::<_, S::Error>(&self.event)?;
         // serde writes the tag first, `{"event":"kind"`, then `,` or `}` (kinds are
         // snake_case words, with neither in them).
         let tag_end = event
@@ -352,9 +351,9 @@ impl Serialize for Record {
         let line = format!(
             "{},\"seed\":{},\"time\":{},\"elapsed_s\":{}{}",
             &event[..tag_end],
-            text(&self.seed)?,
-            text(&self.time)?,
-            text(&self.elapsed_s)?,
+            json_text::<_, S::Error>(&self.seed)?,
+            json_text::<_, S::Error>(&self.time)?,
+            json_text::<_, S::Error>(&self.elapsed_s)?,
             &event[tag_end..]
         );
         RawValue::from_string(line)
@@ -363,17 +362,9 @@ impl Serialize for Record {
     }
 }
 
-/// One JSON text for values of several types behind one closure.
-mod erased {
-    pub trait Json {
-        fn json(&self) -> Result<String, serde_json::Error>;
-    }
-
-    impl<T: serde::Serialize> Json for T {
-        fn json(&self) -> Result<String, serde_json::Error> {
-            serde_json::to_string(self)
-        }
-    }
+/// One value's JSON text, its error as the serializer's.
+fn json_text<T: Serialize, E: serde::ser::Error>(x: &T) -> Result<String, E> {
+    serde_json::to_string(x).map_err(E::custom)
 }
 
 impl Record {
