@@ -65,6 +65,26 @@ fn scripted_episode_reports_components_and_overlap() {
     assert_eq!(last["step"], 700);
     assert_eq!(last["action"].as_array().unwrap().len(), 9);
     assert!(last["contributions"]["goal2"].is_number());
+    // The fingers' contact forces: none at the start, a squeeze on block_2 while it is carried.
+    let squeeze = |line: &str| -> [f64; 2] {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let mut sum = [0.0; 2];
+        for finger in v["tip_forces"].as_array().unwrap() {
+            for (b, force) in finger.as_array().unwrap().iter().enumerate() {
+                let f: Vec<f64> = force
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect();
+                sum[b] += f.iter().map(|x| x * x).sum::<f64>().sqrt();
+            }
+        }
+        sum
+    };
+    assert_eq!(squeeze(&lines[0]), [0.0, 0.0]);
+    let most = lines.iter().map(|l| squeeze(l)[1]).fold(0.0, f64::max);
+    assert!(most > 0.5, "at most {most} N on block_2 in 700 steps");
 }
 
 #[test]
@@ -211,4 +231,41 @@ fn a_trained_policy_runs_from_its_weights_file_and_wrong_files_are_refused() {
     );
     let o = sim(dir.path().join("nothing.safetensors").to_str().unwrap());
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn a_scripted_stack_traces_block_2_resting_on_block_1() {
+    // The trace's `block_contact`: nothing while the blocks are apart, block_2's weight
+    // pressing down on block_1 once it is stacked (most of it; the fingers still hold some).
+    let dir = tempfile::tempdir().unwrap();
+    let trace = dir.path().join("stack.jsonl");
+    let reduced = concat!(env!("CARGO_MANIFEST_DIR"), "/curricula/reduced.kcac");
+    let out = kcacc()
+        .args(["sim", reduced, "-c", "ladder_reach", "--task", "stack_r"])
+        .args(["--policy", "scripted-actions", "--trace"])
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let contact = |v: &serde_json::Value| -> Vec<f64> {
+        v["block_contact"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(contact(&lines[0]), vec![0.0; 3]);
+    let last = contact(lines.last().unwrap());
+    assert!(last[2] < -0.2, "block_2 on block_1 at the end: {last:?} N");
+    assert!(last[0].abs() < 0.2 && last[1].abs() < 0.2, "{last:?} N");
 }

@@ -105,3 +105,24 @@ fn reduced_profile_tasks_fail_when_idle_and_pass_when_scripted() {
     let jobs: Vec<(&str, ScriptGoal)> = jobs.iter().map(|(t, g)| (t.as_str(), *g)).collect();
     check_tasks(&plan, &jobs);
 }
+
+#[test]
+fn the_ladders_shaped_tasks_fail_when_idle_and_pass_when_scripted() {
+    // The shaped rewards the ladder learns lift, pick and stack with (docs/results.md 3c-3g,
+    // section 6) keep success metrics that a motionless robot fails and the script passes.
+    let high = plan("stack_high.kcac", Some("lift_stack_high"));
+    check_tasks(
+        &high,
+        &[
+            ("lift_height_r", ScriptGoal::Lift),
+            ("pick_place_r", ScriptGoal::Lift),
+            ("stack_kept_r", ScriptGoal::Stack),
+            ("stack_way_r", ScriptGoal::Stack),
+            ("stack_high_r", ScriptGoal::Stack),
+        ],
+    );
+    let gated = plan("stack_gate.kcac", Some("a_way_gated"));
+    check_tasks(&gated, &[("stack_way_gated_r", ScriptGoal::Stack)]);
+    let firm = plan("stack_firm.kcac", Some("lift_stack_firm"));
+    check_tasks(&firm, &[("stack_way_firm_r", ScriptGoal::Stack)]);
+}

@@ -37,6 +37,9 @@ pub struct Observables {
     /// `[finger][block]`, N in the world frame, pointing into the block; the mean over the
     /// control step's physics steps. Zero where they do not touch.
     pub tip_forces: [[[f64; 3]; 2]; 3],
+    /// Contact force block_2 exerts on block_1 (N, world frame, into block_1; the mean over
+    /// the control step's physics steps). Zero where they do not touch.
+    pub block_contact: [f64; 3],
 }
 
 /// Half-extents of the axis-aligned box around a box of `size` rotated by `q` (x, y, z, w;

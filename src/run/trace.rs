@@ -53,6 +53,15 @@ pub struct TraceRecord {
     /// written as f64; absent from traces of kcacc before the Python bindings: read as empty).
     #[serde(default)]
     pub observation: Vec<f64>,
+    /// Contact force of each finger's lower link and tip on each block, `[finger][block]`
+    /// (N, world frame, into the block; the mean over the control step's physics steps, as
+    /// rewards read it). Absent from older traces: read as zero.
+    #[serde(default)]
+    pub tip_forces: [[[f64; 3]; 2]; 3],
+    /// Contact force block_2 exerts on block_1 (N, world frame, into block_1; the same mean).
+    /// Absent from older traces: read as zero.
+    #[serde(default)]
+    pub block_contact: [f64; 3],
 }
 
 impl TraceRecord {
@@ -88,6 +97,8 @@ impl TraceRecord {
             control_dt: env.control_dt(),
             task: env.task_name().to_string(),
             observation: info.observation.iter().map(|o| f64::from(*o)).collect(),
+            tip_forces: o.tip_forces,
+            block_contact: o.block_contact,
         }
     }
 }
@@ -336,6 +347,8 @@ mod tests {
             control_dt: 0.012,
             task: "stack".into(),
             observation: Vec::new(),
+            tip_forces: [[[0.0; 3]; 2]; 3],
+            block_contact: [0.0; 3],
         }
     }
 

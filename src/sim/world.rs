@@ -115,6 +115,8 @@ pub struct World {
     /// Contact force each finger's lower link exerts on each block, summed over the
     /// physics steps of the current control step (N, world frame; see `accumulate_forces`).
     tip_force_sum: [[[f64; 3]; 2]; FINGERS],
+    /// Contact force block_2 exerts on block_1, summed likewise.
+    block_force_sum: [f64; 3],
     tip_force_steps: u32,
     control_steps: u64,
     physics_steps: u64,
@@ -178,6 +180,7 @@ impl World {
             joint_vel: [0.0; JOINTS],
             torques: [0.0; JOINTS],
             tip_force_sum: [[[0.0; 3]; 2]; FINGERS],
+            block_force_sum: [0.0; 3],
             tip_force_steps: 0,
             control_steps: 0,
             physics_steps: 0,
@@ -256,6 +259,7 @@ impl World {
             *slot = t.clamp(robot::ACTION_LOWER[j], robot::ACTION_UPPER[j]);
         }
         self.tip_force_sum = [[[0.0; 3]; 2]; FINGERS];
+        self.block_force_sum = [0.0; 3];
         self.tip_force_steps = 0;
         for _ in 0..self.config.skip_frame {
             self.physics_step()?;
@@ -364,7 +368,8 @@ impl World {
         }
     }
 
-    /// Add this physics step's contact forces of every finger's lower link on every block.
+    /// Add this physics step's contact forces of every finger's lower link on every block,
+    /// and of block_2 on block_1.
     /// Rapier's solver impulses are normal impulses along the manifold normal (from
     /// collider 1 to collider 2) over one physics step; the force on the block is that
     /// impulse over dt, signed so that it points into the block.
@@ -387,6 +392,16 @@ impl World {
                 }
             }
         }
+        let [block_1, block_2] = self.block_colliders;
+        if let Some(pair) = self.physics.narrow_phase.contact_pair(block_2, block_1) {
+            if pair.has_any_active_contact() {
+                let j = f64x3(pair.total_impulse());
+                let sign = if pair.collider2 == block_1 { 1.0 } else { -1.0 };
+                for d in 0..3 {
+                    self.block_force_sum[d] += sign * j[d] / dt;
+                }
+            }
+        }
         self.tip_force_steps += 1;
     }
 
@@ -398,6 +413,7 @@ impl World {
                 out.tip_forces[i][b] = self.tip_force_sum[i][b].map(|f| f / n);
             }
         }
+        out.block_contact = self.block_force_sum.map(|f| f / n);
         out.time = self.time();
         out.joint_positions = self.joint_pos;
         out.joint_velocities = self.joint_vel;
