@@ -507,6 +507,14 @@ impl NativeEnv {
         d.set_item("block_2", o.blocks[1].position.to_vec())?;
         d.set_item("goal_1", o.goals[0].position.to_vec())?;
         d.set_item("goal_2", o.goals[1].position.to_vec())?;
+        d.set_item(
+            "tip_forces",
+            o.tip_forces
+                .iter()
+                .map(|f| f.iter().map(|b| b.to_vec()).collect::<Vec<_>>())
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item("block_contact", o.block_contact.to_vec())?;
         Ok(d)
     }
 }

@@ -80,6 +80,8 @@ def test_bit_identical_to_kcacc_sim_trace(kcacc, tmp_path, file, task, steps):
         state = env.state()
         assert state["joint_positions"] == rec["joint_positions"]
         assert state["block_2"] == rec["block_2"]
+        assert state["tip_forces"] == rec["tip_forces"]
+        assert state["block_contact"] == rec["block_contact"]
     assert len(records) == steps
 
 
