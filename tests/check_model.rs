@@ -394,3 +394,31 @@ fn import_paths_are_shown_without_dot_dot() {
         "{shown}"
     );
 }
+
+#[test]
+fn contact_takes_two_different_blocks_and_is_a_vector() {
+    ok(
+        "component push = abs(contact(block_2, block_1).x) + abs(contact(block_2, block_1).y)\n\
+        component weight = norm(contact(block_1, block_2))\n",
+    );
+    let bad = |text: &str| {
+        let found = codes(text);
+        assert!(
+            found.iter().any(|(c, _)| *c == "kcac::type::mismatch"),
+            "{text}: {found:?}"
+        );
+        found
+    };
+    let same = bad("component c = norm(contact(block_1, block_1))\n");
+    assert!(
+        same.iter().any(|(_, m)| m.contains("two different blocks")),
+        "{same:?}"
+    );
+    let goal = bad("component c = norm(contact(block_2, goal_1))\n");
+    assert!(
+        goal.iter().any(|(_, m)| m.contains("argument 2")),
+        "{goal:?}"
+    );
+    // A vector is not a reward term's scalar.
+    bad("component c = contact(block_2, block_1) + 1\n");
+}

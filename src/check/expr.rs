@@ -18,9 +18,9 @@ pub(crate) struct Lowered {
     pub depth: usize,
 }
 
-pub(crate) const BUILTINS: [&str; 12] = [
+pub(crate) const BUILTINS: [&str; 13] = [
     "dist", "dist_xy", "delta", "init", "overlap", "abs", "min", "max", "clamp", "norm", "force",
-    "grasped",
+    "grasped", "contact",
 ];
 
 fn builtin(name: &str) -> Option<Builtin> {
@@ -37,6 +37,7 @@ fn builtin(name: &str) -> Option<Builtin> {
         "norm" => Builtin::Norm,
         "force" => Builtin::Force,
         "grasped" => Builtin::Grasped,
+        "contact" => Builtin::Contact,
         _ => return None,
     })
 }
@@ -58,6 +59,9 @@ fn signature(b: Builtin) -> &'static str {
         }
         Builtin::Grasped => {
             "grasped(block, newtons): two fingertips press on the block from opposite sides with at least that force, e.g. grasped(block_2, 0.5)"
+        }
+        Builtin::Contact => {
+            "contact(a, b): the contact force block a exerts on block b (N), a Vec3 into b, e.g. contact(block_2, block_1)"
         }
     }
 }
@@ -566,6 +570,9 @@ impl Checker<'_> {
         if b == Builtin::Overlap {
             return self.overlap(file, func, args);
         }
+        if b == Builtin::Contact {
+            return self.block_contact(file, func, args);
+        }
         if matches!(b, Builtin::Force | Builtin::Grasped) {
             return self.contact(file, b, func, args);
         }
@@ -643,7 +650,9 @@ impl Checker<'_> {
                 }
                 Type::Scalar
             }
-            Builtin::Overlap | Builtin::Force | Builtin::Grasped => unreachable!("handled above"),
+            Builtin::Overlap | Builtin::Force | Builtin::Grasped | Builtin::Contact => {
+                unreachable!("handled above")
+            }
         };
         lowered(
             ty,
@@ -710,6 +719,55 @@ impl Checker<'_> {
                 args: lowered_args,
             },
             depth,
+        )
+    }
+
+    /// `contact(a, b)`: two different blocks, by name.
+    fn block_contact(&mut self, file: usize, func: &Ident, args: &[Expr]) -> Option<Lowered> {
+        let block = |e: &Expr| match &e.kind {
+            ExprKind::Name(id) => Entity::from_name(&id.name).filter(|e| e.is_block()),
+            _ => None,
+        };
+        let (a, b) = (block(&args[0]), block(&args[1]));
+        for (i, found) in [(0, a), (1, b)] {
+            if found.is_none() {
+                let d = self.error(
+                    "kcac::type::mismatch",
+                    file,
+                    args[i].span,
+                    format!(
+                        "`{}` expects a block (`block_1` or `block_2`) as argument {}",
+                        func.name,
+                        i + 1
+                    ),
+                    "not a block",
+                );
+                d.help = Some(signature(Builtin::Contact).into());
+                return None;
+            }
+        }
+        let (a, b) = (a.expect("checked"), b.expect("checked"));
+        if a == b {
+            let d = self.error(
+                "kcac::type::mismatch",
+                file,
+                args[1].span,
+                format!("`{}` needs two different blocks", func.name),
+                "the same block as argument 1",
+            );
+            d.help = Some(signature(Builtin::Contact).into());
+            return None;
+        }
+        lowered(
+            Type::Vec3,
+            reward::Expr::Call {
+                call: Builtin::Contact,
+                args: vec![
+                    reward::Expr::Entity { entity: a },
+                    reward::Expr::Entity { entity: b },
+                ],
+            },
+            2,
         )
     }
 

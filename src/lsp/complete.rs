@@ -44,6 +44,11 @@ pub const BUILTINS: &[(&str, &str, &str)] = &[
         "grasped(block, newtons)",
         "two fingertips press on the block from opposite sides with at least that force",
     ),
+    (
+        "contact",
+        "contact(a, b)",
+        "the contact force block a exerts on block b (N), a Vec3 into b",
+    ),
 ];
 
 /// The entities a reward or placement reads.

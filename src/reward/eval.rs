@@ -256,6 +256,17 @@ impl Expr {
                 let least = scalar(args[1].eval(frames)?, "grasped")?;
                 Ok(Value::Bool(grasped(&frames.now.tip_forces, b, least)))
             }
+            Builtin::Contact => {
+                let from = block_index(entity_arg(&args[0])?)?;
+                let on = block_index(entity_arg(&args[1])?)?;
+                // The world measures block_2 on block_1; the other way is its reaction.
+                let f = frames.now.block_contact;
+                match (from, on) {
+                    (1, 0) => Ok(Value::Vec3(f)),
+                    (0, 1) => Ok(Value::Vec3(f.map(|c| -c))),
+                    _ => err("contact needs two different blocks".to_string()),
+                }
+            }
         }
     }
 
@@ -528,6 +539,34 @@ mod tests {
         assert_eq!(delta.eval_scalar(first).unwrap(), 0.0);
         let init = call(Builtin::Init, vec![d]);
         assert!((init.eval_scalar(f).unwrap() - 2.0 * 3f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn contact_is_block_2_on_block_1_and_its_reaction() {
+        let now = Observables {
+            block_contact: [0.1, -0.2, -0.5],
+            ..obs_with_tips(1.0)
+        };
+        let f = Frames {
+            now: &now,
+            prev: None,
+            init: &now,
+        };
+        let on_1 = call(
+            Builtin::Contact,
+            vec![ent(Entity::Block2), ent(Entity::Block1)],
+        );
+        assert_eq!(on_1.eval(f).unwrap(), Value::Vec3([0.1, -0.2, -0.5]));
+        let on_2 = call(
+            Builtin::Contact,
+            vec![ent(Entity::Block1), ent(Entity::Block2)],
+        );
+        assert_eq!(on_2.eval(f).unwrap(), Value::Vec3([-0.1, 0.2, 0.5]));
+        let itself = call(
+            Builtin::Contact,
+            vec![ent(Entity::Block1), ent(Entity::Block1)],
+        );
+        assert!(itself.eval(f).is_err());
     }
 
     #[test]

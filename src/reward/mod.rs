@@ -135,6 +135,9 @@ pub enum Builtin {
     /// `grasped(block, newtons)`: at least two fingertips press on the block with at least
     /// `newtons` each, from opposite sides (their force directions more than 120° apart).
     Grasped,
+    /// `contact(a, b)`: the contact force block `a` exerts on block `b` (N, a Vec3 in the
+    /// world frame, pointing into `b`; zero where they do not touch).
+    Contact,
 }
 
 impl Builtin {
@@ -148,7 +151,8 @@ impl Builtin {
             | Builtin::Overlap
             | Builtin::Min
             | Builtin::Max
-            | Builtin::Grasped => 2,
+            | Builtin::Grasped
+            | Builtin::Contact => 2,
             Builtin::Delta | Builtin::Init | Builtin::Abs | Builtin::Norm | Builtin::Force => 1,
         }
     }
