@@ -667,11 +667,7 @@ impl Checker<'_> {
     /// `force(block)` and `grasped(block, newtons)`: the first argument names a block (an
     /// entity, not an expression); `grasped`'s force is a Scalar.
     fn contact(&mut self, file: usize, b: Builtin, func: &Ident, args: &[Expr]) -> Option<Lowered> {
-        let block = match &args[0].kind {
-            ExprKind::Name(id) => Entity::from_name(&id.name).filter(|e| e.is_block()),
-            _ => None,
-        };
-        let Some(block) = block else {
+        let Some(block) = named_entity(&args[0]).filter(|e| e.is_block()) else {
             let d = self.error(
                 "kcac::type::mismatch",
                 file,
@@ -724,10 +720,7 @@ impl Checker<'_> {
 
     /// `contact(a, b)`: two different blocks, by name.
     fn block_contact(&mut self, file: usize, func: &Ident, args: &[Expr]) -> Option<Lowered> {
-        let block = |e: &Expr| match &e.kind {
-            ExprKind::Name(id) => Entity::from_name(&id.name).filter(|e| e.is_block()),
-            _ => None,
-        };
+        let block = |e: &Expr| named_entity(e).filter(|e| e.is_block());
         let (a, b) = (block(&args[0]), block(&args[1]));
         for (i, found) in [(0, a), (1, b)] {
             if found.is_none() {
@@ -773,12 +766,8 @@ impl Checker<'_> {
 
     /// `overlap(block, goal)`: the arguments are entity names, not expressions.
     fn overlap(&mut self, file: usize, func: &Ident, args: &[Expr]) -> Option<Lowered> {
-        let entity = |e: &Expr| match &e.kind {
-            ExprKind::Name(id) => Entity::from_name(&id.name),
-            _ => None,
-        };
-        let block = entity(&args[0]).filter(|e| e.is_block());
-        let goal = entity(&args[1]).filter(|e| e.is_goal());
+        let block = named_entity(&args[0]).filter(|e| e.is_block());
+        let goal = named_entity(&args[1]).filter(|e| e.is_goal());
         for (i, ok, want) in [
             (0, block.is_some(), "a block (`block_1` or `block_2`)"),
             (1, goal.is_some(), "a goal (`goal_1` or `goal_2`)"),
@@ -811,6 +800,15 @@ impl Checker<'_> {
             },
             2,
         )
+    }
+}
+
+/// The entity an argument names (`overlap`, `force`, `grasped` and `contact` take entities
+/// by name, not as expressions).
+fn named_entity(e: &Expr) -> Option<Entity> {
+    match &e.kind {
+        ExprKind::Name(id) => Entity::from_name(&id.name),
+        _ => None,
     }
 }
 

@@ -378,30 +378,18 @@ impl World {
         for (i, finger) in self.fingers.iter().enumerate() {
             for (b, block) in self.block_colliders.iter().enumerate() {
                 for c in finger.distal {
-                    let Some(pair) = self.physics.narrow_phase.contact_pair(c, *block) else {
-                        continue;
-                    };
-                    if !pair.has_any_active_contact() {
-                        continue;
-                    }
-                    let j = f64x3(pair.total_impulse());
-                    let sign = if pair.collider2 == *block { 1.0 } else { -1.0 };
-                    for d in 0..3 {
-                        self.tip_force_sum[i][b][d] += sign * j[d] / dt;
-                    }
+                    add_contact_force(&self.physics, c, *block, dt, &mut self.tip_force_sum[i][b]);
                 }
             }
         }
         let [block_1, block_2] = self.block_colliders;
-        if let Some(pair) = self.physics.narrow_phase.contact_pair(block_2, block_1) {
-            if pair.has_any_active_contact() {
-                let j = f64x3(pair.total_impulse());
-                let sign = if pair.collider2 == block_1 { 1.0 } else { -1.0 };
-                for d in 0..3 {
-                    self.block_force_sum[d] += sign * j[d] / dt;
-                }
-            }
-        }
+        add_contact_force(
+            &self.physics,
+            block_2,
+            block_1,
+            dt,
+            &mut self.block_force_sum,
+        );
         self.tip_force_steps += 1;
     }
 
@@ -705,4 +693,26 @@ fn build_finger(w: &mut PhysicsWorld, i: usize) -> Result<Finger, EnvError> {
         joints,
         distal: [lower_capsule, tip_ball],
     })
+}
+
+/// Add to `sum` the force collider `from` pressed on collider `into` with during the last
+/// physics step (N; nothing where they are not in active contact).
+fn add_contact_force(
+    physics: &PhysicsWorld,
+    from: ColliderHandle,
+    into: ColliderHandle,
+    dt: f64,
+    sum: &mut [f64; 3],
+) {
+    let Some(pair) = physics.narrow_phase.contact_pair(from, into) else {
+        return;
+    };
+    if !pair.has_any_active_contact() {
+        return;
+    }
+    let j = f64x3(pair.total_impulse());
+    let sign = if pair.collider2 == into { 1.0 } else { -1.0 };
+    for d in 0..3 {
+        sum[d] += sign * j[d] / dt;
+    }
 }
