@@ -33,6 +33,17 @@ fn ids(listing: &str) -> BTreeMap<String, String> {
         .collect()
 }
 
+/// The grids of the experiments run for docs/results.md: their job ids name the run
+/// directories a resumed sweep continues, so a change to them is reviewed here.
+#[test]
+fn the_experiment_grids_are_pinned() {
+    for (file, sweep) in [("curricula/b_pick.kcac", "b_pick_grid")] {
+        let o = kcacc(&["sweep", file, sweep, "--list"]);
+        assert!(o.status.success(), "{sweep}: {}", stderr(&o));
+        golden(&format!("{sweep}.list"), &stdout(&o));
+    }
+}
+
 #[test]
 fn the_paper_grids_are_pinned() {
     for sweep in ["grasp_stack_grid", "rules_grid", "three_stage_grid"] {
