@@ -277,6 +277,9 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRecord>, TraceError> {
         let finite = record
             .joint_positions
             .iter()
+            .chain(record.tips.iter().flatten())
+            .chain(record.tip_forces.iter().flatten().flatten())
+            .chain(&record.block_contact)
             .chain(&record.block_1)
             .chain(&record.block_2)
             .chain(&record.block_1_orientation)
@@ -288,7 +291,7 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRecord>, TraceError> {
             .chain([&record.time, &record.control_dt])
             .all(|v| v.is_finite());
         if !finite {
-            return Err(content(n, "a pose or a time is not finite".into()));
+            return Err(content(n, "a pose, a force or a time is not finite".into()));
         }
         if let Some(first) = records.first() {
             if (record.episode_steps, record.control_dt, &record.task)
@@ -378,5 +381,24 @@ mod tests {
         std::fs::write(&other, line + "\n").unwrap();
         let err = read_trace(&other).unwrap_err().to_string();
         assert!(err.contains("u.jsonl:1:"), "{err}");
+        // So is a force out of range (what `force`, `grasped` and `contact` read): JSON has
+        // no NaN or infinity, and a number that overflows a double is refused as it is read.
+        for field in ["tip_forces", "block_contact"] {
+            let mut bad = record(1, 1);
+            if field == "tip_forces" {
+                bad.tip_forces[2][1][2] = f64::NAN;
+            } else {
+                bad.block_contact[0] = f64::NAN;
+            }
+            let line = serde_json::to_string(&bad)
+                .unwrap()
+                .replace("null", "1e999");
+            std::fs::write(&other, line + "\n").unwrap();
+            let err = read_trace(&other).unwrap_err().to_string();
+            assert!(
+                err.contains("u.jsonl:1:") && err.contains("out of range"),
+                "{field}: {err}"
+            );
+        }
     }
 }
