@@ -8,7 +8,11 @@ solved at the end, and the steps that were not the learner's own (demonstrations
 scripted prefixes of scripted starts). Environment steps count every world step; wall time
 is the seed's own elapsed time (with other seeds sharing the cores, as the runs were made).
 
-    scripts/ladder_table.py runs/ladder/lift runs/ladder/pick ... [--solved 0.9] [--md]
+    scripts/ladder_table.py runs/ladder/lift runs/ladder/pick ... [--solved 0.9]
+
+With --blocks, the last stage's course instead: evaluations solved (and the best one), per
+block of 10 evaluations, solved in the last 10 and their mean success, and the training
+episodes' mean success per 100 episodes.
 """
 import argparse
 import csv
@@ -66,6 +70,30 @@ def figures(seed_dir, solved_above):
     }
 
 
+def blocks(seed_dir, solved_above):
+    """The last stage's evaluations and training episodes, block by block."""
+    evals = rows(os.path.join(seed_dir, "evals.csv"))
+    if not evals:
+        return None
+    stage = max(int(r["stage"]) for r in evals)
+    success = [float(r["success"]) for r in evals if int(r["stage"]) == stage]
+    episodes = [
+        float(r["success"])
+        for r in rows(os.path.join(seed_dir, "episodes.csv"))
+        if int(r["stage"]) == stage
+    ]
+    ok = [x > solved_above for x in success]
+    per = lambda xs, n, f: " ".join(f(xs[i : i + n]) for i in range(0, len(xs), n))
+    last = success[-10:]
+    return {
+        "solved": f"{sum(ok)} of {len(ok)} (best {max(success):.2f})",
+        "blocks": per(ok, 10, lambda b: str(sum(b))),
+        "last10": sum(ok[-10:]),
+        "last10_mean": sum(last) / len(last),
+        "training": per(episodes, 100, lambda b: f"{sum(b) / len(b):.2f}"),
+    }
+
+
 def fmt_at(x):
     if x is None:
         return "—"
@@ -77,7 +105,20 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--solved", type=float, default=0.9, help="solved above (default 0.9)")
+    ap.add_argument("--blocks", action="store_true", help="the last stage's course, block by block")
     args = ap.parse_args()
+    if args.blocks:
+        print("| run | seed | last stage's evals solved | per block of 10 | last 10 | mean success, last 10 evals | training, mean success per 100 episodes |")
+        print("|---|---|---|---|---|---|---|")
+        for run in args.runs:
+            for seed, d in seed_dirs(run):
+                b = blocks(d, args.solved)
+                if b is not None:
+                    print(
+                        f"| {os.path.basename(run.rstrip('/'))} | {seed} | {b['solved']} | {b['blocks']} "
+                        f"| {b['last10']} | {b['last10_mean']:.2f} | {b['training']} |"
+                    )
+        return 0
     print("| run | seed | first solved eval: steps (wall) | 8 of 10 held: steps (wall) | last 10 solved | steps in all (scripted) | wall |")
     print("|---|---|---|---|---|---|---|")
     for run in args.runs:
