@@ -33,15 +33,13 @@ fn ids(listing: &str) -> BTreeMap<String, String> {
         .collect()
 }
 
-/// The grids of the experiments run for docs/results.md: their job ids name the run
+/// The grid of experiment B on pick (docs/results.md, 7c): its job ids name the run
 /// directories a resumed sweep continues, so a change to them is reviewed here.
 #[test]
-fn the_experiment_grids_are_pinned() {
-    for (file, sweep) in [("curricula/b_pick.kcac", "b_pick_grid")] {
-        let o = kcacc(&["sweep", file, sweep, "--list"]);
-        assert!(o.status.success(), "{sweep}: {}", stderr(&o));
-        golden(&format!("{sweep}.list"), &stdout(&o));
-    }
+fn the_experiment_grid_is_pinned() {
+    let o = kcacc(&["sweep", "curricula/b_pick.kcac", "b_pick_grid", "--list"]);
+    assert!(o.status.success(), "b_pick_grid: {}", stderr(&o));
+    golden("b_pick_grid.list", &stdout(&o));
 }
 
 #[test]
