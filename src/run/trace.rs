@@ -372,29 +372,24 @@ mod tests {
         drop(w);
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().collect();
         assert_eq!(names.len(), 1, "only t.jsonl: {names:?}");
-        // A non-finite pose is refused with its line.
+        // A value JSON cannot hold (NaN is written as `null`; here overflowed to `1e999`
+        // instead) is refused with its line, whether a pose or a force (what `force`,
+        // `grasped` and `contact` read): serde_json refuses a number that overflows a double.
+        let refusal = |bad: &TraceRecord| {
+            let line = serde_json::to_string(bad).unwrap().replace("null", "1e999");
+            std::fs::write(&other, line + "\n").unwrap();
+            read_trace(&other).unwrap_err().to_string()
+        };
         let mut bad = record(1, 1);
         bad.block_2[0] = f64::NAN;
-        let line = serde_json::to_string(&bad)
-            .unwrap()
-            .replace("null", "1e999");
-        std::fs::write(&other, line + "\n").unwrap();
-        let err = read_trace(&other).unwrap_err().to_string();
+        let err = refusal(&bad);
         assert!(err.contains("u.jsonl:1:"), "{err}");
-        // So is a force out of range (what `force`, `grasped` and `contact` read): JSON has
-        // no NaN or infinity, and a number that overflows a double is refused as it is read.
-        for field in ["tip_forces", "block_contact"] {
-            let mut bad = record(1, 1);
-            if field == "tip_forces" {
-                bad.tip_forces[2][1][2] = f64::NAN;
-            } else {
-                bad.block_contact[0] = f64::NAN;
-            }
-            let line = serde_json::to_string(&bad)
-                .unwrap()
-                .replace("null", "1e999");
-            std::fs::write(&other, line + "\n").unwrap();
-            let err = read_trace(&other).unwrap_err().to_string();
+        let mut tip = record(1, 1);
+        tip.tip_forces[2][1][2] = f64::NAN;
+        let mut blocks = record(1, 1);
+        blocks.block_contact[0] = f64::NAN;
+        for (field, bad) in [("tip_forces", tip), ("block_contact", blocks)] {
+            let err = refusal(&bad);
             assert!(
                 err.contains("u.jsonl:1:") && err.contains("out of range"),
                 "{field}: {err}"
