@@ -476,3 +476,78 @@ fn bad_input_is_a_clear_error_or_a_warning_naming_the_runs() {
     assert_eq!(o.status.code(), Some(1));
     assert!(!target.exists());
 }
+
+#[test]
+fn against_reads_the_grid_through_written_rules() {
+    let fx = setup(&[0, 1, 2, 3]);
+    let near = fx.sweep("near_grid", "near", near_curves);
+    let far = fx.sweep("far_grid", "far", far_curves);
+    let dirs = [near.clone(), far.clone()];
+    let with = |name: &str| FitOptions {
+        against: Some(name.into()),
+        ..opts(Objective::TotalToThreshold)
+    };
+
+    // `guess` says (5, fast) at both similarities: the fit's choice at 0.816, the runner-up
+    // at 0.408, where (2, fast) is best and clearly so.
+    let f = fit::fit(&dirs, &with("guess")).unwrap();
+    let a = f.against.as_ref().unwrap();
+    assert_eq!(a.rules, "guess");
+    assert!(a.at.ends_with("fit.kcac:28"), "{}", a.at);
+    assert_eq!(a.transfers.len(), 2);
+    let far_t = a.transfers.iter().find(|t| t.from == "far").unwrap();
+    let near_t = a.transfers.iter().find(|t| t.from == "near").unwrap();
+    assert_eq!(far_t.band, 0);
+    assert_eq!(far_t.arm, "similarity < 0.6 => after 5 episodes, next fast");
+    assert_eq!((far_t.rank, far_t.values, far_t.matching), (Some(2), 2, 1));
+    let c = far_t.comparison.as_ref().unwrap();
+    assert!(c.distinguishable, "{c:?}");
+    assert_eq!((near_t.rank, near_t.values), (Some(1), 4));
+    assert!(near_t.comparison.is_none());
+
+    // A length no sweep ran: nothing to rank; an arm without `next` allows every params set.
+    let f = fit::fit(&dirs, &with("off_grid")).unwrap();
+    let a = f.against.unwrap();
+    assert!(a
+        .transfers
+        .iter()
+        .all(|t| t.rank.is_none() && t.matching == 0));
+
+    // The CLI prints it as each arm's evidence; an unknown name lists the rules there are.
+    let o = kcacc(&[
+        "rules",
+        "fit",
+        near.to_str().unwrap(),
+        far.to_str().unwrap(),
+        "--against",
+        "guess",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let rules = unwrapped(&stdout(&o));
+    assert!(
+        rules.contains(
+            "against `guess` (" 
+        ) && rules.contains(
+            "sim 0.408 (far → target) fires `similarity < 0.6 => after 5 episodes, next fast`: \
+             after 5 episodes, next fast, ranked 2 of 2: "
+        ),
+        "{rules}"
+    );
+    assert!(
+        rules.contains("the chosen value against it: distinguishable at 4 seeds: yes"),
+        "{rules}"
+    );
+    assert!(
+        rules.contains(
+            "fires `similarity >= 0.6 => after 5 episodes, next fast`: that is the chosen value"
+        ),
+        "{rules}"
+    );
+    let o = kcacc(&["rules", "fit", near.to_str().unwrap(), "--against", "nope"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        stderr(&o).contains("no `rules nope` in the sweeps' source files or their imports (their rules: guess, off_grid)"),
+        "{}",
+        text(&o)
+    );
+}

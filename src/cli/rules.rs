@@ -1,5 +1,6 @@
 //! `kcacc rules fit SWEEP_DIR... [--objective total_to_threshold|auc|final] [--threshold F]
-//! [--window W] [--budget N] [--edges E,...] [--name NAME] [--format kcac|json] [--out FILE]`:
+//! [--window W] [--budget N] [--edges E,...] [--name NAME] [--against RULES] [--format kcac|json]
+//! [--out FILE]`:
 //! the rules M fitted from sweeps' results (`kcac::fit`), printed or written.
 
 use super::Outcome;
@@ -46,6 +47,11 @@ pub struct FitArgs {
     /// The rules block's name.
     #[arg(long, default_value = "fitted")]
     pub name: String,
+    /// A `rules` block of the sweeps' source files (e.g. the paper's M as typed in): each
+    /// fitted arm's evidence then says which value those rules choose at its similarity,
+    /// where that value ranks, and the chosen value against it.
+    #[arg(long, value_name = "RULES")]
+    pub against: Option<String>,
     #[arg(long, value_enum, default_value_t = FormatArg::Kcac)]
     pub format: FormatArg,
     /// Write here (atomically) instead of printing; a .kcac written here imports the sweeps'
@@ -86,6 +92,7 @@ fn run_fit(a: FitArgs) -> Outcome {
         budget: a.budget,
         edges: a.edges,
         name: a.name,
+        against: a.against,
     };
     let format = match a.format {
         FormatArg::Kcac => Format::Kcac,

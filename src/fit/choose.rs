@@ -135,9 +135,9 @@ fn estimate(values: &[f64]) -> Option<Estimate> {
     })
 }
 
-/// The best against the runner-up: is the difference's interval clear of 0 in the best's
-/// favour (with the censoring rule of the report's claims for totals)?
-fn compare(objective: Objective, best: &Candidate, runner: &Candidate) -> Comparison {
+/// The best against another value (the runner-up, or `--against`'s): is the difference's
+/// interval clear of 0 in the best's favour (with the censoring rule of the report's claims for totals)?
+pub(super) fn compare(objective: Objective, best: &Candidate, runner: &Candidate) -> Comparison {
     let d = match objective {
         Objective::TotalToThreshold => report::episodes_difference(
             &best.values,

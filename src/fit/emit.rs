@@ -2,8 +2,9 @@
 //! comments, checked by the checker against the sweeps' source files before anything is
 //! written; or the same as JSON.
 
-use super::{Band, Candidate, Comparison, Estimate, Evidence, Fit, FitError, Objective};
-use crate::check::check_files;
+use super::against::{Against, AgainstTransfer};
+use super::{Band, BandFit, Candidate, Comparison, Estimate, Evidence, Fit, FitError, Objective};
+use crate::check::{check_files, CheckOutput};
 use crate::text::signed;
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -145,6 +146,45 @@ fn comparison_text(c: &Comparison, best: &Candidate, runner: &Candidate) -> Stri
     )
 }
 
+/// Where `--against`'s rules land on band `f`'s values for transfer `t`.
+fn against_text(fit: &Fit, f: &BandFit, a: &Against, t: &AgainstTransfer) -> String {
+    let head = format!(
+        "against `{}` ({}): sim {:.3} ({} → {}) fires `{}`",
+        a.rules, a.at, t.similarity, t.from, t.to, t.arm
+    );
+    let free = if t.matching > 1 {
+        format!(
+            " (the best of the {} observed values it allows)",
+            t.matching
+        )
+    } else {
+        String::new()
+    };
+    match t.rank {
+        None => format!(
+            "{head}: no observed value matches it (the band has {}), so the grid says nothing \
+             of it",
+            t.values
+        ),
+        Some(1) => format!("{head}: that is the chosen value{free}"),
+        Some(r) => {
+            let theirs = &f.candidates[r - 1];
+            let vs = t.comparison.as_ref().map_or(String::new(), |c| {
+                format!(
+                    "; the chosen value against it: {}",
+                    comparison_text(c, &f.candidates[0], theirs)
+                )
+            });
+            format!(
+                "{head}: {}{free}, ranked {r} of {}: {}{vs}",
+                action(theirs.after_episodes, &theirs.next),
+                t.values,
+                value_text(fit.objective, theirs)
+            )
+        }
+    }
+}
+
 /// The `///` evidence of band `k`.
 fn evidence(fit: &Fit, k: usize) -> String {
     let band = &fit.bands[k];
@@ -224,6 +264,11 @@ fn evidence(fit: &Fit, k: usize) -> String {
             if best.next == "default" {
                 text += "  /// (the built-in default params: the arm has no `next`)\n";
             }
+            if let Some(a) = &fit.against {
+                for t in a.transfers.iter().filter(|t| t.band == k) {
+                    text += &wrap(&against_text(fit, f, a, t), "  /// ", 100);
+                }
+            }
         }
         Evidence::Borrowed { band: from } => {
             text += &wrap(
@@ -286,7 +331,7 @@ pub fn json(fit: &Fit) -> String {
 }
 
 /// The sweeps' root files (as recorded), each once, as found from here.
-fn sources(fit: &Fit) -> Result<Vec<PathBuf>, FitError> {
+pub(super) fn sources(fit: &Fit) -> Result<Vec<PathBuf>, FitError> {
     let mut out: Vec<PathBuf> = Vec::new();
     for s in &fit.sweeps {
         let p = PathBuf::from(&s.source);
@@ -350,8 +395,17 @@ pub fn check_rules(fit: &Fit, rules: &str) -> Result<(), FitError> {
     })?;
     let out = check_files(std::slice::from_ref(&tmp));
     let _ = std::fs::remove_file(&tmp);
-    let errors: Vec<String> = out
-        .diagnostics
+    let errors = error_lines(&out);
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(FitError::Check(errors.join("\n")))
+    }
+}
+
+/// A check's errors, one indented `file:line:col: code: message` line each.
+pub(super) fn error_lines(out: &CheckOutput) -> Vec<String> {
+    out.diagnostics
         .iter()
         .filter(|d| d.is_error())
         .map(|d| {
@@ -364,12 +418,7 @@ pub fn check_rules(fit: &Fit, rules: &str) -> Result<(), FitError> {
             };
             format!("  {at}{}: {}", d.code, d.message)
         })
-        .collect();
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(FitError::Check(errors.join("\n")))
-    }
+        .collect()
 }
 
 fn relative(path: &Path, base: &Path) -> PathBuf {

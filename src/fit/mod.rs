@@ -9,9 +9,12 @@
 //! bootstrap interval (`report::stats`, `report::compare`); [`emit`] prints the `rules`
 //! block (each arm with its evidence as a `///` comment), checks it with the checker and
 //! writes it. `kcacc explain` shows an arm's comment as the provenance of what it derives.
+//! [`against`] reads the grid through a written rules block (`--against`): where its
+//! choices rank.
 //!
 //! Above `report` and `sweep` in the layering: it reads their outputs, nothing reads it.
 
+pub mod against;
 pub mod choose;
 pub mod emit;
 pub mod read;
@@ -64,6 +67,8 @@ pub struct FitOptions {
     pub edges: Option<Vec<String>>,
     /// The rules block's name.
     pub name: String,
+    /// A `rules` block of the sweeps' source files to read the grid through (`--against`).
+    pub against: Option<String>,
 }
 
 impl Default for FitOptions {
@@ -75,6 +80,7 @@ impl Default for FitOptions {
             budget: None,
             edges: None,
             name: "fitted".into(),
+            against: None,
         }
     }
 }
@@ -190,6 +196,9 @@ pub struct Fit {
     pub budget: Option<u32>,
     pub sweeps: Vec<SweepRef>,
     pub bands: Vec<Band>,
+    /// `--against`: where the named rules' choices rank on the grid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub against: Option<against::Against>,
     pub warnings: Vec<String>,
 }
 
@@ -277,7 +286,7 @@ pub fn fit(dirs: &[PathBuf], opts: &FitOptions) -> Result<Fit, FitError> {
     }
     let mut seen = std::collections::HashSet::new();
     warnings.retain(|w| seen.insert(w.clone()));
-    Ok(Fit {
+    let mut fit = Fit {
         name: opts.name.clone(),
         metric: r.metric,
         target: r.target,
@@ -295,8 +304,13 @@ pub fn fit(dirs: &[PathBuf], opts: &FitOptions) -> Result<Fit, FitError> {
             })
             .collect(),
         bands,
+        against: None,
         warnings,
-    })
+    };
+    if let Some(name) = &opts.against {
+        fit.against = Some(against::against(&fit, name)?);
+    }
+    Ok(fit)
 }
 
 /// What `kcacc rules fit` prints or writes.

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 /// Three tasks over four components: `target` (a, b), `near` (a, b, c; cosine 0.816 with
 /// the target) and `far` (a, c, d; 0.408). Two params sets for the target stage; the
-/// target stage runs 30 episodes of 8 steps, with no success window of its own.
+/// target stage runs 30 episodes of 8 steps, with no success window of its own. Two rules
+/// blocks for `--against`.
 pub const FIXTURE: &str = r#"// Synthetic sweeps for the `rules fit` tests.
 component a = delta(dist(tips, block_2))
 component b = overlap(block_2, goal_2)
@@ -32,6 +33,16 @@ params fast {
 params slow {
   learning_rate 1e-4, tau 5e-3, gamma 0.95, ent_coef auto, target_entropy auto,
   batch_size 8, buffer_size 1000, learning_starts 10, hidden [16]
+}
+
+/// Written rules to read the grid through (`--against`): `guess` chooses (5, fast) at
+/// both similarities, `off_grid` a length no sweep ran.
+rules guess {
+  similarity < 0.6  => after 5 episodes, next fast
+  similarity >= 0.6 => after 5 episodes, next fast
+}
+rules off_grid {
+  similarity in [0, 1] => after 3 episodes
 }
 
 curriculum near_target {
