@@ -5,9 +5,9 @@
 //! the way M does?" is answered from the runs and not by eye.
 
 use super::{choose, emit, Comparison, Evidence, Fit, FitError};
-use crate::check::{check_files, model::Rules};
+use crate::check::{check_files, lexical_path, model::Rules};
 use serde::Serialize;
-use std::path::Path;
+use std::path::PathBuf;
 
 /// The named rules, read against the fit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -99,8 +99,17 @@ pub fn against(fit: &Fit, name: &str) -> Result<Against, FitError> {
 
 /// The rules block `name` in the sweeps' source files (imports included), with where it is.
 fn find(fit: &Fit, name: &str) -> Result<(Rules, String), FitError> {
-    let sources = emit::sources(fit)?;
-    let out = check_files(&sources);
+    // Checked as the sweeps recorded them (after `sources` has said which are missing), so
+    // that the files are named as the user gave them, like a plan's provenance.
+    emit::sources(fit)?;
+    let mut recorded: Vec<PathBuf> = Vec::new();
+    for s in &fit.sweeps {
+        let p = PathBuf::from(&s.source);
+        if !recorded.contains(&p) {
+            recorded.push(p);
+        }
+    }
+    let out = check_files(&recorded);
     let errors = emit::error_lines(&out);
     if !errors.is_empty() {
         return Err(FitError::Input {
@@ -115,7 +124,10 @@ fn find(fit: &Fit, name: &str) -> Result<(Rules, String), FitError> {
     for program in out.files.iter().filter_map(|f| f.program.as_ref()) {
         if let Some(r) = program.rules.iter().find(|r| r.name == name) {
             let file = &program.files[r.loc.file];
-            return Ok((r.clone(), format!("{}:{}", shown(&file.path), r.loc.line)));
+            let file_name = lexical_path(&file.path)
+                .to_string_lossy()
+                .replace('\\', "/");
+            return Ok((r.clone(), format!("{file_name}:{}", r.loc.line)));
         }
         names.extend(program.rules.iter().map(|r| r.name.clone()));
     }
@@ -129,16 +141,4 @@ fn find(fit: &Fit, name: &str) -> Result<(Rules, String), FitError> {
             format!("their rules: {}", names.join(", "))
         }
     )))
-}
-
-/// A path as the user would type it: relative to the working directory when under it.
-fn shown(path: &Path) -> String {
-    let here = std::env::current_dir()
-        .ok()
-        .and_then(|d| std::fs::canonicalize(d).ok());
-    let rel = here
-        .as_deref()
-        .and_then(|h| path.strip_prefix(h).ok())
-        .unwrap_or(path);
-    rel.to_string_lossy().replace('\\', "/")
 }
