@@ -768,3 +768,108 @@ fn first_solved_evaluations_are_compared_with_the_log_rank_test() {
         r.markdown
     );
 }
+
+#[test]
+fn paired_claims_set_seed_against_seed() {
+    use cli_support::{kcacc, text};
+    let dir = tempfile::tempdir().unwrap();
+    // Five seeds that differ far more from each other than the arms do: every seed of
+    // `tuned` solves 0.15-0.25 more than the same seed of `plain`.
+    let plain: [f64; 5] = [0.1, 0.5, 0.3, 0.75, 0.2];
+    let gain = [0.2, 0.25, 0.15, 0.2, 0.22];
+    let (a, b) = (dir.path().join("tuned"), dir.path().join("plain"));
+    write_run(
+        &a,
+        "tuned",
+        0,
+        &plain
+            .iter()
+            .zip(gain)
+            .map(|(p, g)| vec![p + g; 30])
+            .collect::<Vec<_>>(),
+    );
+    write_run(&b, "plain", 0, &plain.map(|p| vec![p; 30]));
+    let mut opts = ReportOptions::new(dir.path().join("welch"));
+    opts.window = Some(5);
+    opts.baseline = Some("plain".into());
+    let welch = report::report(&[a.clone(), b.clone()], &opts).unwrap();
+    assert_eq!(
+        welch.claims[0].final_success.verdict,
+        report::Verdict::Inconclusive,
+        "{}",
+        welch.claims[0].line()
+    );
+    opts.out = dir.path().join("paired");
+    opts.pairing = report::Pairing::BySeed;
+    let r = report::report(&[a.clone(), b.clone()], &opts).unwrap();
+    let c = &r.claims[0];
+    // Differences 0.2, 0.25, 0.15, 0.2, 0.22: mean 0.204, sd 0.0365, ± 2.776 × 0.0163.
+    let ci = c.final_success.ci.unwrap();
+    assert_eq!(ci.method, report::Method::Paired { df: 4.0 });
+    assert!((ci.estimate - 0.204).abs() < 1e-9 && (ci.lo - 0.1587).abs() < 1e-3);
+    assert_eq!(c.final_success.verdict, report::Verdict::Supported);
+    assert_eq!(c.auc.verdict, report::Verdict::Supported);
+    let line = c.line();
+    assert!(
+        line.starts_with(
+            "claim: tuned vs plain: final success +0.20 (95 % CI of the difference [+0.16, \
+             +0.25], paired t over 5 seeds, df 4; p < 0.001, Holm"
+        ),
+        "{line}"
+    );
+    let power = c.power_line();
+    assert!(
+        power.starts_with(
+            "power: at the spread of the seeds' differences, 5 seeds paired resolve 0.06 in \
+             final success (SD of the seeds' differences 0.04)"
+        ),
+        "{power}"
+    );
+    let md = fs::read_to_string(dir.path().join("paired/summary.md")).unwrap();
+    assert!(md.contains("95 % paired t interval"), "{md}");
+    assert!(md.contains(&format!("\n{line}\n")), "{md}");
+
+    // The CLI: the same claim; arms of other seeds are refused, naming both seed lists.
+    let o = kcacc(&[
+        "report",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--compare",
+        "plain",
+        "--window",
+        "5",
+        "--paired",
+        "--no-render",
+        "--out",
+        dir.path().join("cli").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains(&line), "{}", text(&o));
+    let short = dir.path().join("short");
+    write_run(
+        &short,
+        "short",
+        0,
+        &plain[..4].iter().map(|&p| vec![p; 30]).collect::<Vec<_>>(),
+    );
+    let o = kcacc(&[
+        "report",
+        short.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--compare",
+        "plain",
+        "--paired",
+        "--no-render",
+        "--out",
+        dir.path().join("cli2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains(
+            "--paired sets seed against seed, but `short` ran seeds 0, 1, 2, 3 and the \
+             baseline `plain` ran 0, 1, 2, 3, 4"
+        ),
+        "{}",
+        text(&o)
+    );
+}

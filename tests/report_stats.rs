@@ -2,7 +2,9 @@
 //! bounded data (per-seed success fractions: a rate drawn from U(0.2, 0.6), then 20
 //! binomial episodes), the 95 % intervals cover the truth 93-97 % of the time, identical
 //! arms are called different at most 6 % of the time, and a large difference is found; the
-//! censored figures' log-rank test keeps its level too. A fixed-seed generator, 2000 trials
+//! censored figures' log-rank test keeps its level too; the paired t (`--paired`) does the
+//! same over seeds whose outcomes go together across arms, and there resolves what Welch
+//! cannot. A fixed-seed generator, 2000 trials
 //! a cell: about ±1 % of Monte-Carlo error (one standard error 0.49 % at 95 %), so the bands
 //! are about ±4 standard errors wide. `cargo test --test report_stats -- --nocapture` prints
 //! the measured figures.
@@ -237,6 +239,133 @@ fn a_large_difference_is_found_and_the_power_line_is_honest() {
     }
 }
 
+/// Two arms that ran the same seeds, `shift` apart: what a seed does in both (its initial
+/// weights, a shared first stage) and what differs per arm.
+#[derive(Debug, Clone, Copy)]
+enum Paired {
+    /// Seed effect N(0, `seed_sd`), then each arm N(0.5 + e + shift, `arm_sd`).
+    Normal { seed_sd: f64, arm_sd: f64 },
+    /// Seed rate u ~ U(0.2, 0.6), each arm k/20 with k ~ Binomial(20, u + shift).
+    Bounded,
+}
+
+impl Paired {
+    fn draw(self, n: usize, shift: f64, r: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+        (0..n)
+            .map(|_| match self {
+                Paired::Normal { seed_sd, arm_sd } => {
+                    let e = Normal::new(0.0, seed_sd).unwrap().sample(r);
+                    let arm = Normal::new(0.0, arm_sd).unwrap();
+                    (0.5 + e + shift + arm.sample(r), 0.5 + e + arm.sample(r))
+                }
+                Paired::Bounded => {
+                    let u: f64 = r.random_range(0.2..0.6);
+                    let k = |p: f64, r: &mut ChaCha8Rng| {
+                        Binomial::new(20, p).unwrap().sample(r) as f64 / 20.0
+                    };
+                    (k(u + shift, r), k(u, r))
+                }
+            })
+            .unzip()
+    }
+
+    fn bounds(self) -> stats::Bounds {
+        match self {
+            Paired::Normal { .. } => None,
+            Paired::Bounded => stats::FRACTION_DIFFERENCE,
+        }
+    }
+}
+
+const PAIRED: [(&str, Paired); 2] = [
+    (
+        "normal",
+        Paired::Normal {
+            seed_sd: 0.2,
+            arm_sd: 0.05,
+        },
+    ),
+    ("bounded", Paired::Bounded),
+];
+
+#[test]
+fn the_paired_interval_covers_the_truth_and_keeps_its_level() {
+    for (tag, (name, data)) in PAIRED.iter().enumerate() {
+        for n in SEEDS {
+            let mut r = rng(6000 + tag as u64 * 100 + n as u64);
+            // Every seed's difference the same gives no interval: counted as a miss.
+            let covered = (0..TRIALS)
+                .filter(|_| {
+                    let (a, b) = data.draw(n, 0.1, &mut r);
+                    let d = stats::paired(&a, &b, data.bounds()).unwrap();
+                    d.ci.has_width() && d.ci.lo <= 0.1 && 0.1 <= d.ci.hi
+                })
+                .count();
+            check(
+                &format!("paired difference, {name}, n = {n}: coverage"),
+                covered,
+                0.93,
+                0.97,
+            );
+            let called = (0..TRIALS)
+                .filter(|_| {
+                    let (a, b) = data.draw(n, 0.0, &mut r);
+                    let d = stats::paired(&a, &b, data.bounds()).unwrap();
+                    Verdict::of_difference(&d, true) != Verdict::Inconclusive
+                })
+                .count();
+            check(
+                &format!("paired, identical arms, {name}, n = {n}: called different"),
+                called,
+                0.0,
+                0.06,
+            );
+        }
+    }
+}
+
+#[test]
+fn pairing_resolves_what_welch_cannot_when_seeds_go_together() {
+    // A seed effect four times the arms' own noise (a shared first stage): at 5 seeds a
+    // difference of 0.15 is all but invisible to Welch and plain to the paired test, and the
+    // paired power line is honest about it.
+    let data = PAIRED[0].1;
+    let n = 5;
+    let mut r = rng(6500);
+    let (mut welch, mut paired) = (0, 0);
+    let mut mde = Vec::new();
+    for _ in 0..TRIALS {
+        let (a, b) = data.draw(n, 0.15, &mut r);
+        let supported =
+            |d: stats::MeanDifference| Verdict::of_difference(&d, true) == Verdict::Supported;
+        welch += usize::from(supported(stats::welch(&a, &b, None).unwrap()));
+        paired += usize::from(supported(stats::paired(&a, &b, None).unwrap()));
+        mde.push(stats::paired_power(&a, &b).unwrap().mde);
+    }
+    check("shift 0.15, n = 5: found by Welch", welch, 0.0, 0.3);
+    check("shift 0.15, n = 5: found paired", paired, 0.85, 1.0);
+    // The line's MDE at the true spread of the differences (0.05 √2): about 0.12.
+    let sd = 0.05 * 2f64.sqrt();
+    let truth = (stats::t_quantile(0.975, 4.0) + stats::t_quantile(0.8, 4.0)) * sd / 5f64.sqrt();
+    let found = (0..TRIALS)
+        .filter(|_| {
+            let (a, b) = data.draw(n, truth, &mut r);
+            Verdict::of_difference(&stats::paired(&a, &b, None).unwrap(), true)
+                == Verdict::Supported
+        })
+        .count();
+    check(
+        &format!("paired, n = 5: power at the MDE {truth:.3}"),
+        found,
+        0.70,
+        0.86,
+    );
+    mde.sort_by(f64::total_cmp);
+    let median = mde[TRIALS / 2];
+    println!("paired MDE, n = 5: median of the lines {median:.3}, at the true spread {truth:.3}");
+    assert!((median / truth - 1.0).abs() < 0.15, "{median} vs {truth}");
+}
+
 /// Times to an event ~ Exp(rate), censored at `follow_up`.
 fn times(n: usize, rate: f64, follow_up: f64, r: &mut ChaCha8Rng) -> Vec<Observation> {
     let d = Exp::new(rate).unwrap();
@@ -325,6 +454,13 @@ fn no_nan_reaches_a_figure() {
                 }
             }
             if let Some(p) = stats::power(xs, ys) {
+                assert!(p.mde.is_finite(), "{p:?}");
+            }
+            if let Some(d) = stats::paired(xs, ys, stats::FRACTION_DIFFERENCE) {
+                assert!(d.ci.lo.is_finite() && d.ci.hi.is_finite(), "{xs:?} {ys:?}");
+                assert!(d.p.is_none_or(|p| (0.0..=1.0).contains(&p)), "{d:?}");
+            }
+            if let Some(p) = stats::paired_power(xs, ys) {
                 assert!(p.mde.is_finite(), "{p:?}");
             }
         }

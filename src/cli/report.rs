@@ -56,6 +56,12 @@ pub struct Args {
     /// several directories); their stages must match and no seed may repeat.
     #[arg(long)]
     pub merge_seeds: bool,
+    /// Compare final success and AUC seed against seed (the paired t over the seeds'
+    /// differences) instead of as independent samples (Welch): for arms that ran the same
+    /// seeds, whose seeds' outcomes go together (a shared first stage). Decide it before
+    /// looking at the results.
+    #[arg(long)]
+    pub paired: bool,
     /// Leave out the animation of one evaluation episode per stage (`## What the policies
     /// do`): for large sweeps.
     #[arg(long)]
@@ -92,6 +98,11 @@ pub fn run(args: Args) -> Outcome {
         baseline: args.compare.clone(),
         label_by_dir: args.label_by_dir,
         merge_seeds: args.merge_seeds,
+        pairing: if args.paired {
+            report::Pairing::BySeed
+        } else {
+            report::Pairing::Independent
+        },
         budgets: args.budgets.clone(),
     };
     let r = kcac::render::report::report_with_episodes(&runs, &opts, !args.no_render)?;

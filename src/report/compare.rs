@@ -2,8 +2,8 @@
 //! success and the normalised area under the target stage's success curve (means with
 //! Student's t intervals over seeds) and the total episodes to the threshold (a censored
 //! figure: the Kaplan–Meier median with its Brookmeyer–Crowley interval); per arm against a
-//! baseline, one claim line: Welch's t for the differences of means, the log-rank test for
-//! the censored figures, Holm's correction over the report's tests, and what the seeds can
+//! baseline, one claim line: Welch's t for the differences of means (with `--paired`, the
+//! paired t over the seeds both arms ran), the log-rank test for the censored figures, Holm's correction over the report's tests, and what the seeds can
 //! resolve (docs/running.md, "Statistics").
 
 use super::learnability::Learnability;
@@ -149,10 +149,45 @@ pub fn difference(
     }
 }
 
+/// How a claim sets an arm's seeds against the baseline's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pairing {
+    /// Two independent samples of seeds (Welch).
+    #[default]
+    Independent,
+    /// Seed against seed: the arms ran the same seed numbers (`kcacc report --paired`).
+    BySeed,
+}
+
 /// mean(a) − mean(b) by [`stats::welch`] (success values: clipped as [`success_bounds`]
 /// says) and its verdict.
 pub fn mean_difference(a: &[f64], b: &[f64], higher_is_better: bool) -> Difference {
-    let Some(d) = stats::welch(a, b, success_bounds(&[a, b], true)) else {
+    difference_of(
+        stats::welch(a, b, success_bounds(&[a, b], true)),
+        a,
+        b,
+        higher_is_better,
+    )
+}
+
+/// mean(a − b) over pairs (`a[i]`, `b[i]` one seed's values) by [`stats::paired`] and its
+/// verdict.
+pub fn paired_difference(a: &[f64], b: &[f64], higher_is_better: bool) -> Difference {
+    difference_of(
+        stats::paired(a, b, success_bounds(&[a, b], true)),
+        a,
+        b,
+        higher_is_better,
+    )
+}
+
+fn difference_of(
+    d: Option<stats::MeanDifference>,
+    a: &[f64],
+    b: &[f64],
+    higher_is_better: bool,
+) -> Difference {
+    let Some(d) = d else {
         return difference(None, higher_is_better, a.len(), b.len());
     };
     let note = match d.ci.method {
@@ -233,23 +268,67 @@ pub struct Claim {
     /// What the seeds resolve in final success and AUC (80 % power, two-sided α 0.05).
     pub final_power: Option<Power>,
     pub auc_power: Option<Power>,
+    /// How final success and AUC set the seeds against each other (the censored figures'
+    /// log-rank test is over the two arms' seeds either way).
+    pub pairing: Pairing,
 }
 
-/// `arm` against `baseline` (without Holm's correction: [`claims`] applies it).
-pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary) -> Claim {
-    let (fa, fb) = (finals(arm), finals(baseline));
-    let (aa, ab) = (aucs(arm), aucs(baseline));
+/// `f`'s value of each seed both runs ran and have it for, in seed order: (arm's, baseline's).
+fn seed_pairs(
+    arm: &CurriculumSummary,
+    baseline: &CurriculumSummary,
+    f: impl Fn(&super::summary::SeedSummary) -> Option<f64>,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut pairs: Vec<(u64, f64, f64)> = baseline
+        .seeds
+        .iter()
+        .filter_map(|b| {
+            let a = arm.seeds.iter().find(|a| a.seed == b.seed)?;
+            let (x, y) = (f(a)?, f(b)?);
+            (x.is_finite() && y.is_finite()).then_some((b.seed, x, y))
+        })
+        .collect();
+    pairs.sort_by_key(|p| p.0);
+    pairs.into_iter().map(|(_, x, y)| (x, y)).unzip()
+}
+
+/// `arm` against `baseline` (without Holm's correction: [`claims`] applies it). Paired
+/// ([`Pairing::BySeed`]), final success and AUC are over the seeds both ran.
+pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary, pairing: Pairing) -> Claim {
+    let (final_success, auc, final_power, auc_power) = match pairing {
+        Pairing::Independent => {
+            let (fa, fb) = (finals(arm), finals(baseline));
+            let (aa, ab) = (aucs(arm), aucs(baseline));
+            (
+                mean_difference(&fa, &fb, true),
+                mean_difference(&aa, &ab, true),
+                stats::power(&fa, &fb),
+                stats::power(&aa, &ab),
+            )
+        }
+        Pairing::BySeed => {
+            let (fa, fb) = seed_pairs(arm, baseline, |s| s.final_success);
+            let (aa, ab) = seed_pairs(arm, baseline, |s| s.auc);
+            (
+                paired_difference(&fa, &fb, true),
+                paired_difference(&aa, &ab, true),
+                stats::paired_power(&fa, &fb),
+                stats::paired_power(&aa, &ab),
+            )
+        }
+    };
     Claim {
         arm: arm.label.clone(),
         baseline: baseline.label.clone(),
-        final_success: mean_difference(&fa, &fb, true),
-        auc: mean_difference(&aa, &ab, true),
+        final_success,
+        auc,
         episodes: time_to_event(&total_observations(arm), &total_observations(baseline)),
         first_solved: None,
         arm_reached: (arm.reached(), arm.seeds.len()),
         baseline_reached: (baseline.reached(), baseline.seeds.len()),
-        final_power: stats::power(&fa, &fb),
-        auc_power: stats::power(&aa, &ab),
+        final_power,
+        auc_power,
+        pairing,
     }
 }
 
@@ -331,8 +410,18 @@ fn absolute(name: &str, d: &Difference) -> String {
     let tests = tests_text(d.p, d.holm);
     let how = match ci.method {
         Method::Single => "one seed in an arm: no interval".to_string(),
-        Method::NoSpread => format!(
-            "no spread in either arm: no interval; exact permutation test over seed labels{}",
+        Method::NoSpread | Method::PairedNoSpread => format!(
+            "{}{}",
+            if ci.method == Method::NoSpread {
+                "no spread in either arm: no interval; exact permutation test over seed labels"
+                    .to_string()
+            } else {
+                format!(
+                    "the same difference on every seed: no interval; exact sign-flip test over \
+                     the {} pairs",
+                    ci.n
+                )
+            },
             if tests.is_empty() {
                 String::new()
             } else {
@@ -342,6 +431,7 @@ fn absolute(name: &str, d: &Difference) -> String {
         method => {
             let kind = match method {
                 Method::Welch { df } => format!("Welch t, df {df:.1}"),
+                Method::Paired { df } => format!("paired t over {} seeds, df {df:.0}", ci.n),
                 Method::StudentT { df } => format!("t, df {df:.0}"),
                 _ => "percentile bootstrap".to_string(),
             };
@@ -446,17 +536,37 @@ impl Claim {
     /// What the seeds resolve: `power: at the spread these seeds show, 3 vs 3 seeds resolve
     /// a difference of 0.32 in final success (pooled SD 0.10) and …`.
     pub fn power_line(&self) -> String {
+        let paired = self.pairing == Pairing::BySeed;
         let one = |name: &str, p: &Option<Power>| match p {
+            None if paired => format!("{name}: n/a (fewer than 2 seeds in both arms)"),
             None => format!("{name}: n/a (fewer than 2 seeds in an arm)"),
+            Some(p) if p.sd == 0.0 && paired => {
+                format!("{name}: n/a (the same difference on every seed)")
+            }
             Some(p) if p.sd == 0.0 => format!("{name}: n/a (no spread in either arm)"),
+            Some(p) if paired => format!(
+                "{:.2} in {name} (SD of the seeds' differences {:.2})",
+                p.mde, p.sd
+            ),
             Some(p) => format!("{:.2} in {name} (pooled SD {:.2})", p.mde, p.sd),
         };
         let seeds = self
             .final_power
             .or(self.auc_power)
-            .map_or(String::new(), |p| format!("{} vs {} seeds ", p.n_a, p.n_b));
+            .map_or(String::new(), |p| {
+                if paired {
+                    format!("{} seeds paired ", p.n_a)
+                } else {
+                    format!("{} vs {} seeds ", p.n_a, p.n_b)
+                }
+            });
+        let spread = if paired {
+            "the spread of the seeds' differences"
+        } else {
+            "the spread these seeds show"
+        };
         let mut out = format!(
-            "power: at the spread these seeds show, {seeds}resolve {} and {} with 80 % power \
+            "power: at {spread}, {seeds}resolve {} and {} with 80 % power \
              (two-sided α 0.05); smaller differences can hide behind an inconclusive verdict",
             one("final success", &self.final_power),
             one("AUC", &self.auc_power),
@@ -509,13 +619,14 @@ pub fn claims(
     summaries: &[CurriculumSummary],
     learn: &[Learnability],
     baseline: usize,
+    pairing: Pairing,
 ) -> Vec<Claim> {
     let mut out: Vec<Claim> = summaries
         .iter()
         .enumerate()
         .filter(|(i, _)| *i != baseline)
         .map(|(i, s)| {
-            let mut c = claim(s, &summaries[baseline]);
+            let mut c = claim(s, &summaries[baseline], pairing);
             if let (Some(a), Some(b)) = (learn.get(i), learn.get(baseline)) {
                 if a.evaluated > 0 && b.evaluated > 0 {
                     c.first_solved = Some(time_to_event(
@@ -744,7 +855,7 @@ mod tests {
         assert_eq!(km_text(&stats.total_km), "≥110");
         assert!(stats.total_reached.is_none());
 
-        let c = claim(&good, &bad);
+        let c = claim(&good, &bad, Pairing::Independent);
         // Welch: +0.8375, df 5.58 (as scipy's ttest_ind(equal_var=False)).
         let f = c.final_success.ci.unwrap();
         assert!(matches!(f.method, Method::Welch { df } if (df - 5.584_615).abs() < 1e-5));
@@ -777,7 +888,7 @@ mod tests {
         );
 
         // The other way round: a contradiction.
-        let r = claim(&bad, &good);
+        let r = claim(&bad, &good, Pairing::Independent);
         assert_eq!(r.final_success.verdict, Verdict::Contradicted);
         assert_eq!(r.episodes.verdict, Verdict::Contradicted);
     }
@@ -796,7 +907,7 @@ mod tests {
             "bad",
             vec![seed(0, 0.0, None), seed(1, 0.1, None), seed(2, 0.05, None)],
         );
-        let c = claim(&good, &bad);
+        let c = claim(&good, &bad, Pairing::Independent);
         assert_eq!(c.final_success.verdict, Verdict::Supported);
         // Every reached seed before every censored one is 2 of 20 labellings: p 0.1.
         assert_eq!(c.episodes.verdict, Verdict::Inconclusive);
@@ -839,7 +950,7 @@ mod tests {
         let stats = arm_stats(&a);
         let f = stats.final_success.unwrap();
         assert_eq!((f.estimate, f.lo, f.hi, f.n), (1.0, 1.0, 1.0, 1));
-        let c = claim(&a, &b);
+        let c = claim(&a, &b, Pairing::Independent);
         assert_eq!(c.final_success.verdict, Verdict::Inconclusive);
         assert!(
             c.line().contains("inconclusive (fewer than 2 seeds)"),

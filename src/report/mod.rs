@@ -20,8 +20,8 @@ mod table;
 
 pub use crate::text::duration;
 pub use compare::{
-    arm_stats, claim, claims, difference, episodes_difference, mean_difference, time_to_event,
-    ArmStats, Claim, Difference, TimeToEvent,
+    arm_stats, claim, claims, difference, episodes_difference, mean_difference, paired_difference,
+    time_to_event, ArmStats, Claim, Difference, Pairing, TimeToEvent,
 };
 pub use learnability::{
     default_budgets, learnability, target_steps, Censored, Learnability, SeedLearnability,
@@ -63,6 +63,16 @@ pub enum ReportError {
     BadBudget,
     #[error("no run labelled `{label}` to compare against; the runs are: {labels}")]
     UnknownBaseline { label: String, labels: String },
+    #[error(
+        "--paired sets seed against seed, but `{arm}` ran seeds {arm_seeds} and the baseline \
+         `{baseline}` ran {baseline_seeds}; compare runs of the same seeds, or leave out --paired"
+    )]
+    UnpairedSeeds {
+        arm: String,
+        baseline: String,
+        arm_seeds: String,
+        baseline_seeds: String,
+    },
     #[error("{} and {} cannot be one arm: {what}", a.display(), b.display())]
     CannotMerge {
         a: PathBuf,
@@ -106,6 +116,9 @@ pub struct ReportOptions {
     pub label_by_dir: bool,
     /// Treat runs of the same curriculum (same stages) as one arm: their seeds pooled.
     pub merge_seeds: bool,
+    /// How the claims set each arm's seeds against the baseline's; [`Pairing::BySeed`]
+    /// needs every arm to have run the baseline's seeds.
+    pub pairing: Pairing,
 }
 
 impl ReportOptions {
@@ -119,6 +132,7 @@ impl ReportOptions {
             baseline: None,
             label_by_dir: false,
             merge_seeds: false,
+            pairing: Pairing::Independent,
             budgets: None,
         }
     }
@@ -416,6 +430,9 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         None => 0,
         Some(b) => baseline_index(&runs, &labels, b)?,
     };
+    if opts.pairing == Pairing::BySeed {
+        same_seeds(&runs, &labels, baseline)?;
+    }
     std::fs::create_dir_all(&opts.out).map_err(|source| ReportError::Io {
         path: opts.out.clone(),
         source,
@@ -510,7 +527,7 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<Report, ReportEr
         .zip(&labels)
         .map(|(r, l)| learnability(r, l, &budgets))
         .collect();
-    let claims = claims(&summaries, &learn, baseline);
+    let claims = claims(&summaries, &learn, baseline, opts.pairing);
     if summaries.len() > 1 {
         // rliable's performance profile: the fraction of each arm's seeds above τ.
         let fig = Figure {
@@ -586,6 +603,29 @@ fn merge_arms(runs: Vec<RunData>) -> Result<Vec<RunData>, ReportError> {
         arm.missing_seeds.extend(run.missing_seeds);
     }
     Ok(arms)
+}
+
+/// Paired claims need every run to have run exactly the baseline's seeds.
+fn same_seeds(runs: &[RunData], labels: &[String], baseline: usize) -> Result<(), ReportError> {
+    let seeds = |r: &RunData| {
+        let mut s: Vec<u64> = r.seeds.iter().map(|s| s.seed).collect();
+        s.sort_unstable();
+        s
+    };
+    let list = |s: &[u64]| s.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+    let base = seeds(&runs[baseline]);
+    for (i, r) in runs.iter().enumerate() {
+        let own = seeds(r);
+        if own != base {
+            return Err(ReportError::UnpairedSeeds {
+                arm: labels[i].clone(),
+                baseline: labels[baseline].clone(),
+                arm_seeds: list(&own),
+                baseline_seeds: list(&base),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn baseline_index(runs: &[RunData], labels: &[String], name: &str) -> Result<usize, ReportError> {

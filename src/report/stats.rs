@@ -5,7 +5,12 @@
 //! - a difference of two arms' means: Welch's t interval and test, Welch–Satterthwaite
 //!   degrees of freedom ([`welch`]); when neither arm has any spread, the exact
 //!   permutation test over seed labels ([`permutation_p`]) decides instead;
-//! - the smallest difference two arms' seeds can resolve at 80 % power ([`power`]);
+//! - a difference of two arms that ran the same seeds, seed against seed (`kcacc report
+//!   --paired`): the paired t interval and test over the seeds' differences, n − 1 degrees
+//!   of freedom ([`paired`]); when the differences have no spread, the exact sign-flip test
+//!   ([`sign_flip_p`]) decides instead;
+//! - the smallest difference two arms' seeds can resolve at 80 % power ([`power`],
+//!   [`paired_power`]);
 //! - Holm's correction over the tests of one report ([`holm`]);
 //! - the interquartile mean with a percentile bootstrap interval ([`iqm_interval`]: a
 //!   statistic without a t form, so the bootstrap, and only from [`IQM_MIN_SEEDS`] seeds);
@@ -46,6 +51,11 @@ pub enum Method {
     StudentT { df: f64 },
     /// Welch's t with Welch–Satterthwaite degrees of freedom `df`.
     Welch { df: f64 },
+    /// Paired t over the seeds' differences, `df` = pairs − 1.
+    Paired { df: f64 },
+    /// Paired, and every seed's difference the same: the point; the exact sign-flip test
+    /// decides.
+    PairedNoSpread,
     /// Percentile bootstrap over seeds ([`RESAMPLES`] resamples, seed [`SEED`]).
     Bootstrap,
 }
@@ -72,7 +82,10 @@ impl Interval {
     }
     /// Whether it has a width to print (not one seed, not all seeds equal).
     pub fn has_width(&self) -> bool {
-        !matches!(self.method, Method::Single | Method::NoSpread)
+        !matches!(
+            self.method,
+            Method::Single | Method::NoSpread | Method::PairedNoSpread
+        )
     }
     fn point(estimate: f64, n: usize, method: Method) -> Interval {
         Interval {
@@ -272,6 +285,85 @@ pub(super) fn binomial(n: usize, k: usize) -> Option<u64> {
     Some(c)
 }
 
+/// mean(a − b) over pairs (`a[i]` and `b[i]` are one seed's values in the two arms) with its
+/// 95 % paired t interval (pairs − 1 degrees of freedom) and the paired t test, clipped to
+/// `bounds`; `None` without pairs or when the arms' lengths differ.
+///
+/// Pairing removes what a seed does in both arms (its initial weights, its exploration noise
+/// up to where the arms part), so when seeds' outcomes go together across arms it resolves
+/// smaller differences than [`welch`]; when they do not, it has fewer degrees of freedom and
+/// resolves less. Choose it before seeing the results, not after. Degenerate cases: one pair
+/// gives the point and no test; every difference the same gives the point and the exact
+/// sign-flip test ([`sign_flip_p`]: five pairs that all moved by the same amount give p 0.0625,
+/// the smallest five pairs can give).
+pub fn paired(a: &[f64], b: &[f64], bounds: Bounds) -> Option<MeanDifference> {
+    if a.is_empty() || a.len() != b.len() {
+        return None;
+    }
+    let diffs: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let (n, d) = (diffs.len(), mean(&diffs));
+    if n < 2 {
+        return Some(MeanDifference {
+            ci: Interval::point(d, n, Method::Single),
+            p: None,
+        });
+    }
+    if no_spread(&diffs) {
+        return Some(MeanDifference {
+            ci: Interval::point(d, n, Method::PairedNoSpread),
+            p: sign_flip_p(&diffs),
+        });
+    }
+    let df = (n - 1) as f64;
+    let se = (variance(&diffs) / n as f64).sqrt();
+    let half = t_crit(df) * se;
+    Some(MeanDifference {
+        ci: clip(
+            Interval {
+                estimate: d,
+                lo: d - half,
+                hi: d + half,
+                n,
+                method: Method::Paired { df },
+            },
+            bounds,
+        ),
+        p: Some(t_p_value(d / se, df)),
+    })
+}
+
+/// Pairs up to which [`sign_flip_p`] enumerates every sign (2^20 ≈ 10⁶).
+pub const SIGN_FLIP_LIMIT: usize = 20;
+
+/// The exact two-sided sign-flip (paired permutation) test of mean difference 0: under it each
+/// pair's difference is as likely to have the other sign, so the p-value is the fraction of
+/// the 2^n sign assignments whose |sum| is at least the observed one. `None` without
+/// differences or beyond [`SIGN_FLIP_LIMIT`] pairs.
+pub fn sign_flip_p(diffs: &[f64]) -> Option<f64> {
+    let n = diffs.len();
+    if n == 0 || n > SIGN_FLIP_LIMIT {
+        return None;
+    }
+    let observed = diffs.iter().sum::<f64>().abs();
+    let tolerance = 1e-9 * observed.max(1.0);
+    let all = 1u64 << n;
+    let extreme = (0..all)
+        .filter(|mask| {
+            let sum: f64 = (0..n)
+                .map(|i| {
+                    if mask >> i & 1 == 1 {
+                        -diffs[i]
+                    } else {
+                        diffs[i]
+                    }
+                })
+                .sum();
+            sum.abs() >= observed - tolerance
+        })
+        .count();
+    Some(extreme as f64 / all as f64)
+}
+
 /// What two arms' seeds can resolve: the minimum detectable effect.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Power {
@@ -284,6 +376,9 @@ pub struct Power {
     pub df: f64,
     pub n_a: usize,
     pub n_b: usize,
+    /// From the seeds' differences ([`paired_power`]): `sd` is theirs, `n_a` = `n_b` the
+    /// pairs.
+    pub paired: bool,
 }
 
 /// The minimum detectable effect of `a` against `b` at the spread they show; `None` with
@@ -302,6 +397,28 @@ pub fn power(a: &[f64], b: &[f64]) -> Option<Power> {
         df,
         n_a: na,
         n_b: nb,
+        paired: false,
+    })
+}
+
+/// The minimum detectable effect of the paired t test over the pairs `a[i]`, `b[i]`:
+/// (t(0.975, n − 1) + t(0.8, n − 1)) · sd(a − b) / √n; `None` with fewer than 2 pairs or
+/// arms of different lengths.
+pub fn paired_power(a: &[f64], b: &[f64]) -> Option<Power> {
+    let n = a.len();
+    if n < 2 || n != b.len() {
+        return None;
+    }
+    let diffs: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let df = (n - 1) as f64;
+    let sd = variance(&diffs).sqrt();
+    Some(Power {
+        mde: (t_crit(df) + t_quantile(POWER, df)) * sd / (n as f64).sqrt(),
+        sd,
+        df,
+        n_a: n,
+        n_b: n,
+        paired: true,
     })
 }
 
@@ -501,12 +618,14 @@ impl Verdict {
         }
     }
 
-    /// The verdict of a [`welch`] difference: by its Welch interval; by the permutation
-    /// test when neither arm has any spread; inconclusive with one seed in an arm.
+    /// The verdict of a [`welch`] or [`paired`] difference: by its interval; by the exact
+    /// test when there is no spread; inconclusive with one seed in an arm.
     pub fn of_difference(d: &MeanDifference, higher_is_better: bool) -> Verdict {
         match d.ci.method {
             Method::Single => Verdict::Inconclusive,
-            Method::NoSpread => Verdict::of_test(d.p, d.ci.estimate, higher_is_better),
+            Method::NoSpread | Method::PairedNoSpread => {
+                Verdict::of_test(d.p, d.ci.estimate, higher_is_better)
+            }
             _ => Verdict::of(&d.ci, higher_is_better),
         }
     }
@@ -577,6 +696,57 @@ mod tests {
             (0.8, 0.8, 1, Method::Single)
         );
         assert!(mean_interval(&[], None).is_none());
+    }
+
+    #[test]
+    fn paired_matches_a_worked_example() {
+        // Differences 0.4, 0.2, 0.3, 0.25, 0.1: mean 0.25, sd √0.0125, se 0.05, t 5.0 at
+        // df 4 (scipy.stats.ttest_rel: p 0.007490); 95 % CI 0.25 ± 2.776445 × 0.05.
+        let a = [0.9, 0.8, 0.7, 0.95, 0.6];
+        let b = [0.5, 0.6, 0.4, 0.7, 0.5];
+        let d = paired(&a, &b, FRACTION_DIFFERENCE).unwrap();
+        assert_eq!(d.ci.method, Method::Paired { df: 4.0 });
+        assert!(close(d.ci.estimate, 0.25, 1e-12));
+        assert!(close(d.ci.lo, 0.25 - 2.776_445_1 * 0.05, 1e-7), "{d:?}");
+        assert!(close(d.ci.hi, 0.25 + 2.776_445_1 * 0.05, 1e-7), "{d:?}");
+        assert!(close(d.p.unwrap(), 0.007_490, 1e-5), "{d:?}");
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Supported);
+        // The same values unpaired: the seeds' spread stays in, and Welch is wider.
+        let w = welch(&a, &b, FRACTION_DIFFERENCE).unwrap();
+        assert!(w.ci.hi - w.ci.lo > d.ci.hi - d.ci.lo, "{w:?} {d:?}");
+        let p = paired_power(&a, &b).unwrap();
+        assert!(p.paired && p.n_a == 5 && p.df == 4.0);
+        // (2.776445 + 0.940965) · √0.0125 / √5 = 3.717410 × 0.05.
+        assert!(close(p.mde, 3.717_410_5 * 0.05, 1e-6), "{p:?}");
+        // Arms of different lengths cannot be paired.
+        assert!(paired(&a, &b[..4], None).is_none());
+        assert!(paired_power(&a, &b[..4]).is_none());
+    }
+
+    #[test]
+    fn the_sign_flip_test_is_exact() {
+        // Five pairs that all moved by the same amount: 2 of the 32 signings are as extreme.
+        let d = paired(&[1.0; 5], &[0.5; 5], None).unwrap();
+        assert_eq!(d.ci.method, Method::PairedNoSpread);
+        assert!(!d.ci.has_width());
+        assert!(close(d.p.unwrap(), 0.0625, 1e-12));
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Inconclusive);
+        // Six such pairs: 2/64 < 0.05.
+        let d = paired(&[1.0; 6], &[0.0; 6], None).unwrap();
+        assert!(close(d.p.unwrap(), 0.031_25, 1e-12));
+        assert_eq!(Verdict::of_difference(&d, true), Verdict::Supported);
+        assert_eq!(Verdict::of_difference(&d, false), Verdict::Contradicted);
+        // No difference at all: every signing is as extreme.
+        assert_eq!(sign_flip_p(&[0.0; 4]), Some(1.0));
+        // 1, 2, 3: |sum| ≥ 6 only for all + and all −; 2/8.
+        assert!(close(sign_flip_p(&[1.0, 2.0, 3.0]).unwrap(), 0.25, 1e-12));
+        // 3, −1, 1: the sums' sizes over the 8 signings are 5, 3, 3, 1 twice each: 6 of 8
+        // reach 3.
+        assert!(close(sign_flip_p(&[3.0, -1.0, 1.0]).unwrap(), 0.75, 1e-12));
+        assert!(sign_flip_p(&[]).is_none());
+        assert!(sign_flip_p(&[1.0; SIGN_FLIP_LIMIT + 1]).is_none());
+        let one = paired(&[1.0], &[0.0], None).unwrap();
+        assert_eq!((one.ci.method, one.p), (Method::Single, None));
     }
 
     #[test]

@@ -156,14 +156,30 @@ fn claims(md: &mut String, claims: &[Claim]) {
     }
     let _ = writeln!(md, "\n## Claims\n");
     let m = compare::family(claims);
+    let differences = if claims[0].pairing == compare::Pairing::BySeed {
+        "Final success and AUC, paired (`--paired`: every arm ran the baseline's seeds): the \
+         mean of the seeds' differences (this arm − the baseline, seed against seed) with its \
+         95 % paired t interval (pairs − 1 degrees of freedom, `df`; clipped to [−1, 1] for \
+         values in [0, 1]) and the paired t test; when every seed's difference is the same, the \
+         exact sign-flip test over the pairs instead (no interval)."
+    } else {
+        "Final success and AUC: the difference of the means (this arm − the baseline) with its \
+         95 % Welch interval (Welch–Satterthwaite degrees of freedom, `df`; clipped to [−1, 1] \
+         for values in [0, 1]) and Welch's t test; when neither arm has any spread, the exact \
+         permutation test over seed labels instead (no interval)."
+    };
+    let power = if claims[0].pairing == compare::Pairing::BySeed {
+        "(t(0.975, df) + t(0.8, df)) × SD of the seeds' differences / √pairs, df = pairs − 1)"
+    } else {
+        "(t(0.975, df) + t(0.8, df)) × pooled SD × √(1/na + 1/nb), df = na + nb − 2; Welch's \
+         test, which gives the verdicts, has somewhat less power at 3 seeds an arm: about 67 % \
+         there, 77 % at 5)"
+    };
     let _ = writeln!(
         md,
-        "Each arm against the baseline `{}`. Final success and AUC: the difference of the means \
-         (this arm − the baseline) with its 95 % Welch interval (Welch–Satterthwaite degrees of \
-         freedom, `df`; clipped to [−1, 1] for values in [0, 1]) and Welch's t test; when \
-         neither arm has any spread, the exact permutation test over seed labels instead (no \
-         interval). Censored figures (total episodes to threshold; target-stage steps to the \
-         first solved evaluation, when both arms have evaluations): each arm's Kaplan–Meier \
+        "Each arm against the baseline `{}`. {differences} Censored figures (total episodes to \
+         threshold; target-stage steps to the first solved evaluation, when both arms have \
+         evaluations): each arm's Kaplan–Meier \
          median, and the log-rank test between the arms, its p-value exact over every labelling \
          of the seeds up to {},{:03} labellings (about 8 seeds an arm), else from χ². \
          Supported: the interval excludes 0 (the test rejects \"no difference\" at 5 %) in the \
@@ -175,10 +191,8 @@ fn claims(md: &mut String, claims: &[Claim]) {
          that is not inconclusive. `Holm` is each p-value after Holm's correction over the \
          {m}: a verdict whose Holm p is below 0.05 holds with the family-wise rate kept at 5 \
          %. The power line under each claim: the smallest difference of means its seeds \
-         resolve with 80 % power (two-sided α 0.05; (t(0.975, df) + t(0.8, df)) × pooled SD \
-         × √(1/na + 1/nb), df = na + nb − 2; Welch's test, which gives the verdicts, has \
-         somewhat less power at 3 seeds an arm: about 67 % there, 77 % at 5), and the hazard \
-         ratio the log-rank test's events resolve (Schoenfeld).\n",
+         resolve with 80 % power (two-sided α 0.05; {power}, and the hazard ratio the log-rank \
+         test's events resolve (Schoenfeld).\n",
         claims[0].baseline,
         super::survival::EXACT_LOG_RANK_LIMIT / 1000,
         super::survival::EXACT_LOG_RANK_LIMIT % 1000,
