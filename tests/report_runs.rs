@@ -201,6 +201,8 @@ fn write_run(dir: &Path, curriculum: &str, pre: u32, target: &[Vec<f64>]) {
     plan.stages[0].transition = Transition::Episodes { episodes: pre };
     let n = target[0].len() as u32;
     plan.stages[1].transition = Transition::Episodes { episodes: n };
+    plan.stages[1].max_episodes = n;
+    plan.stages[0].max_episodes = pre;
     if pre == 0 {
         plan.stages.remove(0);
     }
@@ -871,5 +873,40 @@ fn paired_claims_set_seed_against_seed() {
         ),
         "{}",
         text(&o)
+    );
+}
+
+#[test]
+fn auc_between_target_stages_of_different_lengths_is_not_a_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    // `long` trains its target stage 40 episodes, `short` 30: final success compares the
+    // last 5 of each, AUC would average different spans of training.
+    let (long, short) = (dir.path().join("long"), dir.path().join("short"));
+    let good = |n: usize, s: usize| (0..n).map(|i| if i < 2 + s { 0.0 } else { 1.0 }).collect();
+    write_run(
+        &long,
+        "long",
+        0,
+        &(0..3).map(|s| good(40, s)).collect::<Vec<_>>(),
+    );
+    write_run(
+        &short,
+        "short",
+        0,
+        &[vec![0.0; 30], vec![0.0; 30], vec![0.3; 30]],
+    );
+    let mut opts = ReportOptions::new(dir.path().join("report"));
+    opts.window = Some(5);
+    opts.baseline = Some("short".into());
+    let r = report::report(&[long, short], &opts).unwrap();
+    let c = &r.claims[0];
+    assert_eq!(c.final_success.verdict, report::Verdict::Supported);
+    assert!(c.auc.ci.unwrap().above_zero(), "{:?}", c.auc);
+    assert_eq!(c.auc.verdict, report::Verdict::Inconclusive);
+    assert!(
+        c.line()
+            .contains("— inconclusive (target stages of different lengths: not like for like)"),
+        "{}",
+        c.line()
     );
 }

@@ -292,6 +292,22 @@ fn seed_pairs(
     pairs.into_iter().map(|(_, x, y)| (x, y)).unzip()
 }
 
+/// AUC is the mean success over the whole target stage, so two runs whose target stages
+/// have different lengths average over different spans of training (a second stage of a
+/// task against the whole of a longer one): its interval is printed, its verdict is
+/// inconclusive, and the line says why.
+fn like_for_like(
+    mut auc: Difference,
+    arm: &CurriculumSummary,
+    baseline: &CurriculumSummary,
+) -> Difference {
+    if arm.target_max_episodes != baseline.target_max_episodes && auc.ci.is_some() {
+        auc.verdict = Verdict::Inconclusive;
+        auc.note = Some("target stages of different lengths: not like for like");
+    }
+    auc
+}
+
 /// `arm` against `baseline` (without Holm's correction: [`claims`] applies it). Paired
 /// ([`Pairing::BySeed`]), final success and AUC are over the seeds both ran.
 pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary, pairing: Pairing) -> Claim {
@@ -317,6 +333,7 @@ pub fn claim(arm: &CurriculumSummary, baseline: &CurriculumSummary, pairing: Pai
             )
         }
     };
+    let auc = like_for_like(auc, arm, baseline);
     Claim {
         arm: arm.label.clone(),
         baseline: baseline.label.clone(),
@@ -806,6 +823,7 @@ mod tests {
         CurriculumSummary {
             label: label.into(),
             target: "t".into(),
+            target_max_episodes: 30,
             window: 10,
             solved_above: 0.9,
             threshold: 0.5,

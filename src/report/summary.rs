@@ -66,6 +66,9 @@ pub struct SeedSummary {
 pub struct CurriculumSummary {
     pub label: String,
     pub target: String,
+    /// The target stage's planned length in episodes (its cap, for a metric transition):
+    /// AUC compares two runs like with like only when theirs are the same.
+    pub target_max_episodes: u32,
     pub window: u32,
     /// The target task's "solved" threshold on an episode's success value.
     pub solved_above: f64,
@@ -188,6 +191,7 @@ pub fn summarize(run: &RunData, label: &str, window: u32, threshold: f64) -> Cur
     CurriculumSummary {
         label: label.to_string(),
         target: run.stages[n - 1].task.clone(),
+        target_max_episodes: run.stages[n - 1].max_episodes,
         window,
         solved_above: run.solved_above,
         threshold,
