@@ -384,8 +384,8 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     assert!(md.contains("\n## Learnability\n"), "{md}");
     assert!(
         md.contains(
-            "| first solved eval (target-stage steps) | first solved eval (total steps) | \
-             eval success @ 60 [95 % CI] | eval success @ 150 [95 % CI] | eval success @ 200 \
+            "| first solved eval (target-stage steps) | first solved eval (total steps) | held \
+             (target-stage steps) | holding at the end | eval success @ 60 [95 % CI] | eval success @ 150 [95 % CI] | eval success @ 200 \
              [95 % CI] | target-stage wall time (elapsed) | steps/s (Σ steps / Σ wall_s) |"
         ),
         "{md}"
@@ -397,7 +397,8 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     assert!(
         row.starts_with(
             "| ladder | 3 | 2 of 3 seeds, mean 90, median 120 [60, ≥120] | 2 of 3 seeds, mean \
-             114, median 144 [84, ≥144] | 0.17 [0.00, 0.88] |"
+             114, median 144 [84, ≥144] | 0 of 3 seeds, mean —, median ≥180 | 0 of 3 | 0.17 \
+             [0.00, 0.88] |"
         ),
         "{row}"
     );
@@ -406,11 +407,12 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
         "{row}"
     );
     assert!(
-        md.contains("| ladder | 2 | 120 | — | — | 0.00 | — | — | 20.0s | 12 |"),
+        md.contains("| ladder | 2 | 120 | — | — | — | 0 % | 0.00 | — | — | 20.0s | 12 |"),
         "{md}"
     );
+    // Six rounds: too few to hold; seed 0's solve 10 of their 12 episodes.
     assert!(
-        md.contains("| ladder | 0 | 180 | 60 | 84 | 0.50 | 0.80 | — | 30.0s | 12 |"),
+        md.contains("| ladder | 0 | 180 | 60 | 84 | — | 83 % | 0.50 | 0.80 | — | 30.0s | 12 |"),
         "{md}"
     );
 
@@ -436,6 +438,9 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
     assert_eq!(get("eval_success_at_200_n"), "0");
     assert_eq!(get("first_solved_steps_km_lo"), "60.0");
     assert_eq!(get("first_solved_steps_km_hi"), "");
+    assert_eq!(get("held_reached"), "0");
+    assert_eq!(get("held_steps_mean"), "");
+    assert_eq!(get("holding_at_end"), "0");
 
     // By default: quarters of the shortest seed's 120 target-stage steps.
     let r = report::report(&[run], &ReportOptions::new(&out)).unwrap();

@@ -688,7 +688,7 @@ fn interval_cells(ci: &Option<Interval>) -> [Cell; 3] {
 }
 
 /// The columns of `comparison.csv` before the per-budget ones.
-const COLUMNS: [&str; 30] = [
+const COLUMNS: [&str; 34] = [
     "label",
     "seeds",
     "final_mean",
@@ -728,6 +728,13 @@ const COLUMNS: [&str; 30] = [
     "episodes_km_hi",
     "first_solved_steps_km_lo",
     "first_solved_steps_km_hi",
+    // Held (issue #19): seeds with a window of 10 evaluation rounds solving 80 % of their
+    // episodes, the mean over them and the Kaplan–Meier median of its target-stage steps,
+    // and the seeds whose last 10 rounds hold.
+    "held_reached",
+    "held_steps_mean",
+    "held_steps_median",
+    "holding_at_end",
 ];
 
 /// `comparison.csv`: one row per arm; then per budget B (target-stage environment steps)
@@ -781,6 +788,10 @@ pub fn write_csv(
             num(a.total_km.and_then(|k| k.hi)),
             num(l.first_solved.km.and_then(|k| k.lo)),
             num(l.first_solved.km.and_then(|k| k.hi)),
+            Cell::Count(l.first_held.reached as u64),
+            num(l.first_held.mean),
+            num(l.first_held.median),
+            Cell::Count(l.holding_at_end as u64),
         ]);
         for ci in &l.at_budget {
             row.extend(interval_cells(ci));

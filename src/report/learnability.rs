@@ -15,6 +15,11 @@ use super::survival::{self, KaplanMeier, Observation};
 /// Evaluation rounds behind a budget's success rate: the last ones at or before it.
 pub const RECENT_EVALS: usize = 10;
 
+/// A seed holds its target when the last [`RECENT_EVALS`] evaluation rounds solved at least
+/// this share of their episodes: 8 of the last 10 with one episode a round (issue #19's
+/// "solved by every seed").
+pub const HOLD_SHARE: f64 = 0.8;
+
 /// One seed's figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeedLearnability {
@@ -42,6 +47,19 @@ pub struct SeedLearnability {
     pub steps_per_s: Option<f64>,
     /// The seed's elapsed seconds (all stages) when its first solved evaluation ran.
     pub first_solved_wall: Option<f64>,
+    /// Target-stage environment steps at the first evaluation round that ends a run of
+    /// [`RECENT_EVALS`] rounds solving at least [`HOLD_SHARE`] of their episodes; `None`:
+    /// censored (never held).
+    pub first_held: Option<u64>,
+    /// The same in the seed's total environment steps.
+    pub first_held_total: Option<u64>,
+    /// The seed's elapsed seconds (all stages) at that round.
+    pub first_held_wall: Option<f64>,
+    /// The share of the episodes solved in the seed's last [`RECENT_EVALS`] evaluation
+    /// rounds (fewer when it ran fewer); `None` without target-stage evaluations.
+    pub last_recent: Option<f64>,
+    /// Whether those were a full [`RECENT_EVALS`] rounds solving at least [`HOLD_SHARE`].
+    pub holds_at_end: bool,
     /// Of the seed's environment steps (all stages), those the learner did not choose:
     /// demonstrations and the script's part of scripted starts. They are in every total.
     pub scripted_steps: u64,
@@ -106,6 +124,10 @@ pub struct Learnability {
     pub evaluated: usize,
     pub first_solved: Censored,
     pub first_solved_total: Censored,
+    /// Target-stage steps to the first held round (censored at the steps trained).
+    pub first_held: Censored,
+    /// Seeds that hold at the end (their last [`RECENT_EVALS`] rounds).
+    pub holding_at_end: usize,
     /// Per budget: the mean rate over the seeds that have one, with its Student's t interval
     /// clipped to [0, 1] (`n`: those seeds).
     pub at_budget: Vec<Option<Interval>>,
@@ -165,10 +187,34 @@ fn rounds(evals: &[&EvalRec], pre: u64, solved_above: f64) -> Vec<Round> {
 /// `budget` target-stage steps.
 fn recent_rate(rounds: &[Round], budget: u64) -> Option<f64> {
     let upto = rounds.iter().take_while(|r| r.steps <= budget).count();
-    let recent = &rounds[upto.saturating_sub(RECENT_EVALS)..upto];
-    let episodes: usize = recent.iter().map(|r| r.episodes).sum();
-    let solved: usize = recent.iter().map(|r| r.solved).sum();
+    share_solved(&rounds[upto.saturating_sub(RECENT_EVALS)..upto])
+}
+
+fn share_solved(rounds: &[Round]) -> Option<f64> {
+    let episodes: usize = rounds.iter().map(|r| r.episodes).sum();
+    let solved: usize = rounds.iter().map(|r| r.solved).sum();
     (episodes > 0).then(|| solved as f64 / episodes as f64)
+}
+
+/// Whether a full window of [`RECENT_EVALS`] rounds solved at least [`HOLD_SHARE`].
+fn holds(window: &[Round]) -> bool {
+    window.len() == RECENT_EVALS && share_solved(window).is_some_and(|s| s >= HOLD_SHARE - 1e-9)
+}
+
+/// The index of the first round that ends a held window.
+fn first_held_round(rounds: &[Round]) -> Option<usize> {
+    (RECENT_EVALS..=rounds.len())
+        .find(|&end| holds(&rounds[end - RECENT_EVALS..end]))
+        .map(|end| end - 1)
+}
+
+/// The seed's elapsed seconds at its first training episode ending at or after `env_steps`
+/// (total steps).
+fn elapsed_at(seed: &SeedData, env_steps: u64) -> Option<f64> {
+    seed.episodes
+        .iter()
+        .find(|e| e.env_steps >= env_steps)
+        .map(|e| e.elapsed_s)
 }
 
 fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnability {
@@ -182,6 +228,8 @@ fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnabi
         .find(|e| e.success > run.solved_above)
         .map(|e| e.env_steps);
     let rounds = rounds(&evals, pre, run.solved_above);
+    let held = first_held_round(&rounds).map(|i| rounds[i].steps);
+    let recent = &rounds[rounds.len().saturating_sub(RECENT_EVALS)..];
     let at_budget = budgets
         .iter()
         .map(|&b| {
@@ -213,12 +261,12 @@ fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnabi
             .map(|e| e.elapsed_s - pre_elapsed)
             .filter(|w| w.is_finite()),
         steps_per_s: (wall > 0.0).then(|| steps as f64 / wall),
-        first_solved_wall: first.and_then(|f| {
-            seed.episodes
-                .iter()
-                .find(|e| e.env_steps >= f)
-                .map(|e| e.elapsed_s)
-        }),
+        first_solved_wall: first.and_then(|f| elapsed_at(seed, f)),
+        first_held: held,
+        first_held_total: held.map(|h| h + pre),
+        first_held_wall: held.and_then(|h| elapsed_at(seed, h + pre)),
+        last_recent: share_solved(recent),
+        holds_at_end: holds(recent),
         // The seed's steps counter holds every world step of training; its episodes' own
         // `steps` are the learner's. The rest is scripted.
         scripted_steps: seed.episodes.last().map_or(0, |last| {
@@ -256,6 +304,8 @@ pub fn learnability(run: &RunData, label: &str, budgets: &[u64]) -> Learnability
         evaluated: seeds.iter().filter(|s| s.evaluated).count(),
         first_solved: Censored::with_follow_up(&steps(|s| s.first_solved, false)),
         first_solved_total: Censored::with_follow_up(&steps(|s| s.first_solved_total, true)),
+        first_held: Censored::with_follow_up(&steps(|s| s.first_held, false)),
+        holding_at_end: seeds.iter().filter(|s| s.holds_at_end).count(),
         at_budget: (0..budgets.len())
             .map(|i| {
                 stats::mean_interval(
@@ -434,6 +484,39 @@ mod tests {
         assert_eq!(at(2), Some((0.8, 2)));
         // The seed that did not train 12000 steps is left out.
         assert_eq!(at(3), Some((1.0, 1)));
+    }
+
+    #[test]
+    fn a_seed_holds_from_the_round_that_ends_ten_rounds_solving_eight_in_ten() {
+        // Two episodes a round, rounds at 1000 … 12000 target steps. Seed 0: rounds 1-10
+        // solve 16 of 20 episodes, so it holds from round 10; its last 10 solve 18 of 20.
+        // Seed 1: 15 of 20 in every window, never held. Seed 2: five rounds, all solved,
+        // too few to hold.
+        let r = run(vec![
+            seed(0, 120, &[0, 0, 2, 2, 2, 2, 2, 2, 2, 2, 1, 1]),
+            seed(1, 100, &[2, 1, 2, 1, 2, 1, 2, 1, 2, 1]),
+            seed(2, 50, &[2, 2, 2, 2, 2]),
+        ]);
+        let l = learnability(&r, "c", &[]);
+        let (a, b, c) = (&l.seeds[0], &l.seeds[1], &l.seeds[2]);
+        assert_eq!(
+            (a.first_held, a.first_held_total),
+            (Some(10000), Some(10500))
+        );
+        // Elapsed: 10 s of pre-training, then 1 s a target episode (100 steps).
+        assert_eq!(a.first_held_wall, Some(110.0));
+        assert_eq!((a.last_recent, a.holds_at_end), (Some(0.9), true));
+        assert_eq!(
+            (b.first_held, b.last_recent, b.holds_at_end),
+            (None, Some(0.75), false)
+        );
+        assert_eq!(
+            (c.first_held, c.last_recent, c.holds_at_end),
+            (None, Some(1.0), false)
+        );
+        assert_eq!(l.holding_at_end, 1);
+        let h = l.first_held;
+        assert_eq!((h.reached, h.seeds, h.mean), (1, 3, Some(10000.0)));
     }
 
     #[test]

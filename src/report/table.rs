@@ -4,7 +4,7 @@
 //! says which method gives each figure (docs/running.md, "Statistics").
 
 use super::compare::{self, ArmStats, Claim};
-use super::learnability::{Censored, Learnability, RECENT_EVALS};
+use super::learnability::{Censored, Learnability, HOLD_SHARE, RECENT_EVALS};
 use super::read::RunData;
 use super::stats::{self, Interval, Method};
 use super::summary::{CurriculumSummary, MeanStd};
@@ -264,15 +264,19 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
          over seeds with a 95 % Student's t interval (clipped to [0, 1]; `[no spread]`: every \
          seed the same); a seed that trained fewer than B \
          target-stage steps (or had no evaluation by then) is left out, and `(n=k)` says how \
-         many seeds remain. Wall time: `elapsed_s` of the target stage (evaluations included), \
+         many seeds remain. \"Held\": the steps at the first evaluation round that ends {RECENT_EVALS} \
+         rounds solving at least {held} % of their episodes (8 of the last 10 with one episode \
+         a round), censored as above; \"holding at the end\": seeds whose last {RECENT_EVALS} \
+         rounds do. Wall time: `elapsed_s` of the target stage (evaluations included), \
          mean over seeds; steps/s: the target stage's training episodes' `steps` summed over \
          their `wall_s` summed (evaluations excluded), mean over seeds.\n",
-        first.solved_above
+        first.solved_above,
+        held = HOLD_SHARE * 100.0
     );
     let _ = write!(
         md,
         "| curriculum | seeds | first solved eval (target-stage steps) | first solved eval \
-         (total steps) |"
+         (total steps) | held (target-stage steps) | holding at the end |"
     );
     for b in budgets {
         let _ = write!(md, " eval success @ {} [95 % CI] |", steps_name(*b));
@@ -283,17 +287,20 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
     );
     let _ = writeln!(
         md,
-        "|---|---|---|---|{}---|---|",
+        "|---|---|---|---|---|---|{}---|---|",
         "---|".repeat(budgets.len())
     );
     for l in learn {
         let n = l.seeds.len();
         let _ = write!(
             md,
-            "| {} | {n} | {} | {} |",
+            "| {} | {n} | {} | {} | {} | {} of {} |",
             l.label,
             censored(&l.first_solved, l.evaluated),
-            censored(&l.first_solved_total, l.evaluated)
+            censored(&l.first_solved_total, l.evaluated),
+            censored(&l.first_held, l.evaluated),
+            l.holding_at_end,
+            l.evaluated
         );
         for ci in &l.at_budget {
             let text = interval(ci, 2, "");
@@ -317,18 +324,20 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
     let _ = write!(
         md,
         "| curriculum | seed | target-stage steps | first solved eval (target-stage steps) | \
-         first solved eval (total steps) |"
+         first solved eval (total steps) | held (target-stage steps) | last {RECENT_EVALS} \
+         rounds solved |"
     );
     for b in budgets {
         let _ = write!(md, " eval success @ {} |", steps_name(*b));
     }
     let _ = writeln!(
         md,
-        " wall time | steps/s | first solved eval (wall time, all stages) | scripted steps (in the totals) |"
+        " wall time | steps/s | first solved eval (wall time, all stages) | held (wall time, all \
+         stages) | scripted steps (in the totals) |"
     );
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|{}---|---|---|---|",
+        "|---|---|---|---|---|---|---|{}---|---|---|---|---|",
         "---|".repeat(budgets.len())
     );
     let opt = |x: Option<u64>| x.map_or("—".to_string(), |v| v.to_string());
@@ -336,12 +345,15 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
         for s in &l.seeds {
             let _ = write!(
                 md,
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 l.label,
                 s.seed,
                 opt(s.target_steps),
                 opt(s.first_solved),
-                opt(s.first_solved_total)
+                opt(s.first_solved_total),
+                opt(s.first_held),
+                s.last_recent
+                    .map_or("—".to_string(), |v| format!("{:.0} %", v * 100.0))
             );
             for r in &s.at_budget {
                 let _ = write!(
@@ -352,10 +364,11 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
             }
             let _ = writeln!(
                 md,
-                " {} | {} | {} | {} |",
+                " {} | {} | {} | {} | {} |",
                 s.wall_s.map_or("—".to_string(), duration),
                 s.steps_per_s.map_or("—".to_string(), |v| format!("{v:.0}")),
                 s.first_solved_wall.map_or("—".to_string(), duration),
+                s.first_held_wall.map_or("—".to_string(), duration),
                 s.scripted_steps
             );
         }
