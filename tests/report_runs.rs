@@ -416,6 +416,16 @@ fn learnability_counts_target_stage_steps_censoring_and_budgets() {
         "{md}"
     );
 
+    // The course: seed 0's six rounds are one block; its training episodes never succeed.
+    assert!(
+        md.contains("| ladder | 0 | 10 of 12 (1.00) | 10 | 0.83 | 0.00 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| ladder | 2 | 0 of 8 (0.00) | 0 | 0.00 | 0.00 |"),
+        "{md}"
+    );
+
     // comparison.csv: the old columns first, the new ones appended.
     let mut rows = csv::Reader::from_path(out.join("comparison.csv")).unwrap();
     let headers = rows.headers().unwrap().clone();

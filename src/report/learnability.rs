@@ -63,7 +63,31 @@ pub struct SeedLearnability {
     /// Of the seed's environment steps (all stages), those the learner did not choose:
     /// demonstrations and the script's part of scripted starts. They are in every total.
     pub scripted_steps: u64,
+    /// The target stage's course, block by block.
+    pub course: Course,
 }
+
+/// How a seed's target stage went: its evaluations and training episodes in blocks, so a
+/// reader sees whether success came, stayed, or flickered.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Course {
+    /// Evaluation episodes of the target stage, and those solved.
+    pub eval_episodes: usize,
+    pub eval_solved: usize,
+    /// The best evaluation episode's success (`None` without evaluations).
+    pub best_eval: Option<f64>,
+    /// Solved evaluation episodes per block of [`RECENT_EVALS`] rounds (the last block may
+    /// be shorter).
+    pub solved_per_block: Vec<usize>,
+    /// The mean success of the evaluation episodes in the last [`RECENT_EVALS`] rounds.
+    pub recent_mean_success: Option<f64>,
+    /// The target stage's training episodes' mean success per block of
+    /// [`TRAINING_BLOCK`] episodes (the last block may be shorter).
+    pub training_per_block: Vec<f64>,
+}
+
+/// Training episodes per block of [`Course::training_per_block`].
+pub const TRAINING_BLOCK: usize = 100;
 
 /// A time-to-event figure over seeds, censored seeds (no event) included.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -201,6 +225,30 @@ fn holds(window: &[Round]) -> bool {
     window.len() == RECENT_EVALS && share_solved(window).is_some_and(|s| s >= HOLD_SHARE - 1e-9)
 }
 
+fn course(evals: &[&EvalRec], rounds: &[Round], episodes: &[EpisodeRec]) -> Course {
+    let success: Vec<f64> = evals.iter().map(|e| e.success).collect();
+    // Evaluation episodes of the last rounds: count back their episodes from the end.
+    let recent: usize = rounds[rounds.len().saturating_sub(RECENT_EVALS)..]
+        .iter()
+        .map(|r| r.episodes)
+        .sum();
+    let recent = &success[success.len() - recent..];
+    Course {
+        eval_episodes: success.len(),
+        eval_solved: rounds.iter().map(|r| r.solved).sum(),
+        best_eval: success.iter().copied().reduce(f64::max),
+        solved_per_block: rounds
+            .chunks(RECENT_EVALS)
+            .map(|b| b.iter().map(|r| r.solved).sum())
+            .collect(),
+        recent_mean_success: MeanStd::of(recent).map(|m| m.mean),
+        training_per_block: episodes
+            .chunks(TRAINING_BLOCK)
+            .map(|b| b.iter().map(|e| e.success).sum::<f64>() / b.len() as f64)
+            .collect(),
+    }
+}
+
 /// The index of the first round that ends a held window.
 fn first_held_round(rounds: &[Round]) -> Option<usize> {
     (RECENT_EVALS..=rounds.len())
@@ -273,6 +321,7 @@ fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnabi
             let own: u64 = seed.episodes.iter().map(|e| e.steps).sum();
             last.env_steps.saturating_sub(own)
         }),
+        course: course(&evals, &rounds, &episodes),
     }
 }
 
@@ -517,6 +566,34 @@ mod tests {
         assert_eq!(l.holding_at_end, 1);
         let h = l.first_held;
         assert_eq!((h.reached, h.seeds, h.mean), (1, 3, Some(10000.0)));
+    }
+
+    #[test]
+    fn the_course_counts_solved_episodes_per_block_and_training_success_per_hundred() {
+        // 12 rounds of two episodes (unsolved ones score 0.3): blocks of 10 and 2 rounds.
+        let mut s = seed(0, 250, &[0, 1, 2, 2, 2, 2, 2, 2, 2, 2, 1, 0]);
+        // Target-stage training: the first 100 episodes fail, the next 150 succeed.
+        for (i, e) in s.episodes.iter_mut().filter(|e| e.stage == 2).enumerate() {
+            e.success = if i < 100 { 0.0 } else { 1.0 };
+        }
+        let l = learnability(&run(vec![s]), "c", &[]);
+        let c = &l.seeds[0].course;
+        assert_eq!((c.eval_solved, c.eval_episodes), (18, 24));
+        assert_eq!(c.best_eval, Some(1.0));
+        assert_eq!(c.solved_per_block, vec![17, 1]);
+        // The last 10 rounds (3-12): 17 of 20 solved at 1.0, 3 unsolved at 0.3.
+        let m = c.recent_mean_success.unwrap();
+        assert!((m - (17.0 + 3.0 * 0.3) / 20.0).abs() < 1e-12, "{m}");
+        // 250 episodes: blocks of 100, 100 and 50; pre-training episodes are not in them.
+        assert_eq!(c.training_per_block, vec![0.0, 1.0, 1.0]);
+        // A seed without target-stage evaluations has an empty course.
+        let none = learnability(&run(vec![seed(1, 5, &[])]), "c", &[]);
+        let c = &none.seeds[0].course;
+        assert_eq!(
+            (c.eval_episodes, c.best_eval, c.recent_mean_success),
+            (0, None, None)
+        );
+        assert!(c.solved_per_block.is_empty());
     }
 
     #[test]

@@ -24,8 +24,8 @@ pub use compare::{
     time_to_event, ArmStats, Claim, Difference, Pairing, TimeToEvent,
 };
 pub use learnability::{
-    default_budgets, learnability, target_steps, Censored, Learnability, SeedLearnability,
-    RECENT_EVALS,
+    default_budgets, learnability, target_steps, Censored, Course, Learnability, SeedLearnability,
+    RECENT_EVALS, TRAINING_BLOCK,
 };
 pub use plot::{Curve, Figure};
 pub use read::{read_run, EpisodeRec, EvalRec, RunData, SeedData, StageInfo};

@@ -4,7 +4,7 @@
 //! says which method gives each figure (docs/running.md, "Statistics").
 
 use super::compare::{self, ArmStats, Claim};
-use super::learnability::{Censored, Learnability, HOLD_SHARE, RECENT_EVALS};
+use super::learnability::{Censored, Learnability, HOLD_SHARE, RECENT_EVALS, TRAINING_BLOCK};
 use super::read::RunData;
 use super::stats::{self, Interval, Method};
 use super::summary::{CurriculumSummary, MeanStd};
@@ -370,6 +370,54 @@ fn learnability(md: &mut String, learn: &[Learnability], first: &CurriculumSumma
                 s.first_solved_wall.map_or("—".to_string(), duration),
                 s.first_held_wall.map_or("—".to_string(), duration),
                 s.scripted_steps
+            );
+        }
+    }
+    course(md, learn);
+}
+
+/// The target stage block by block, per seed: whether success came, stayed or flickered.
+fn course(md: &mut String, learn: &[Learnability]) {
+    let _ = writeln!(
+        md,
+        "\nThe target stage's course, per seed: evaluation episodes solved (and the best \
+         episode's success), solved per block of {RECENT_EVALS} evaluation rounds, the mean \
+         success of the last {RECENT_EVALS} rounds' episodes, and the training episodes' mean \
+         success per block of {TRAINING_BLOCK} episodes (a last, shorter block as it ran).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| curriculum | seed | evaluation episodes solved (best) | solved per block of \
+         {RECENT_EVALS} rounds | mean success, last {RECENT_EVALS} rounds | training, mean \
+         success per {TRAINING_BLOCK} episodes |\n|---|---|---|---|---|---|"
+    );
+    let joined = |xs: Vec<String>| {
+        if xs.is_empty() {
+            "—".to_string()
+        } else {
+            xs.join(" ")
+        }
+    };
+    for l in learn {
+        for s in &l.seeds {
+            let c = &s.course;
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} of {}{} | {} | {} | {} |",
+                l.label,
+                s.seed,
+                c.eval_solved,
+                c.eval_episodes,
+                c.best_eval.map_or(String::new(), |b| format!(" ({b:.2})")),
+                joined(c.solved_per_block.iter().map(|n| n.to_string()).collect()),
+                c.recent_mean_success
+                    .map_or("—".to_string(), |m| format!("{m:.2}")),
+                joined(
+                    c.training_per_block
+                        .iter()
+                        .map(|m| format!("{m:.2}"))
+                        .collect()
+                )
             );
         }
     }
