@@ -69,7 +69,7 @@ pub struct SeedLearnability {
 
 /// How a seed's target stage went: its evaluations and training episodes in blocks, so a
 /// reader sees whether success came, stayed, or flickered.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Course {
     /// Evaluation episodes of the target stage, and those solved.
     pub eval_episodes: usize,
@@ -225,14 +225,15 @@ fn holds(window: &[Round]) -> bool {
     window.len() == RECENT_EVALS && share_solved(window).is_some_and(|s| s >= HOLD_SHARE - 1e-9)
 }
 
-fn course(evals: &[&EvalRec], rounds: &[Round], episodes: &[EpisodeRec]) -> Course {
+/// `recent`: the last [`RECENT_EVALS`] of `rounds`, whose episodes end `evals`.
+fn course(
+    evals: &[&EvalRec],
+    rounds: &[Round],
+    recent: &[Round],
+    episodes: &[EpisodeRec],
+) -> Course {
     let success: Vec<f64> = evals.iter().map(|e| e.success).collect();
-    // Evaluation episodes of the last rounds: count back their episodes from the end.
-    let recent: usize = rounds[rounds.len().saturating_sub(RECENT_EVALS)..]
-        .iter()
-        .map(|r| r.episodes)
-        .sum();
-    let recent = &success[success.len() - recent..];
+    let recent_episodes: usize = recent.iter().map(|r| r.episodes).sum();
     Course {
         eval_episodes: success.len(),
         eval_solved: rounds.iter().map(|r| r.solved).sum(),
@@ -241,7 +242,8 @@ fn course(evals: &[&EvalRec], rounds: &[Round], episodes: &[EpisodeRec]) -> Cour
             .chunks(RECENT_EVALS)
             .map(|b| b.iter().map(|r| r.solved).sum())
             .collect(),
-        recent_mean_success: MeanStd::of(recent).map(|m| m.mean),
+        recent_mean_success: MeanStd::of(&success[success.len() - recent_episodes..])
+            .map(|m| m.mean),
         training_per_block: episodes
             .chunks(TRAINING_BLOCK)
             .map(|b| b.iter().map(|e| e.success).sum::<f64>() / b.len() as f64)
@@ -321,7 +323,7 @@ fn seed_figures(run: &RunData, seed: &SeedData, budgets: &[u64]) -> SeedLearnabi
             let own: u64 = seed.episodes.iter().map(|e| e.steps).sum();
             last.env_steps.saturating_sub(own)
         }),
-        course: course(&evals, &rounds, &episodes),
+        course: course(&evals, &rounds, recent, &episodes),
     }
 }
 
